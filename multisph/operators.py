@@ -58,15 +58,18 @@ BOUNDARY_PRESSURE_FACTOR = 1.0
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def dfsph_factor(mass, rest_density, f_start, f_index, f_grad, b_volume, b_start, b_index, b_grad,
-                 factor):
-    """alpha_i = 1 / ((G_f + c G_b) . (G_f + G_b) + sum_j m_i m_j |grad W_ij|^2).
+def dfsph_factor(mass, rest_density, scale, f_start, f_index, f_grad, b_volume, b_start, b_index,
+                 b_grad, factor):
+    """alpha_i = 1 / (s_i (G_f + c G_b) . (G_f + G_b) + m_i sum_j s_j m_j |grad W_ij|^2).
 
     Bender & Koschier 2017, eq. 11 (the DFSPH factor, here without the 1/rho_i of their kappa,
     because the stiffness below is k_i = p_i / rho_i^2), with G_f = sum_j m_j grad W_ij,
     G_b = sum_b rho0_i V_b grad W_ib and c the boundary pressure factor (the velocity change of
-    i due to its own stiffness is -dt k_i (G_f + c G_b)). Boundary neighbours do not move, so
-    they are absent from the last sum.
+    i due to its own stiffness is -dt s_i k_i (G_f + c G_b), that of j is dt s_j m_i k_i
+    grad W_ij). s is the force scale of the formulation (:mod:`multisph.multiphase`): 1 for
+    standard SPH, 1 / rho0 for density contrast, where it makes the factor the diagonal of a
+    variable-density pressure equation. Boundary neighbours do not move, so they are absent
+    from the last sum.
     """
     n = f_start.shape[0] - 1
     dim = f_grad.shape[1]
@@ -92,7 +95,7 @@ def dfsph_factor(mass, rest_density, f_start, f_index, f_grad, b_volume, b_start
                 gz = f_grad[s, 2]
                 g2 += m * gz
                 sq += gz * gz
-            squares += mass[i] * m * sq
+            squares += scale[j] * m * sq
         for s in range(b_start[i], b_start[i + 1]):
             m = rest_density[i] * b_volume[b_index[s]]
             b0 += m * b_grad[s, 0]
@@ -101,8 +104,8 @@ def dfsph_factor(mass, rest_density, f_start, f_index, f_grad, b_volume, b_start
             if dim > 2:
                 b2 += m * b_grad[s, 2]
         c = BOUNDARY_PRESSURE_FACTOR
-        total = ((g0 + c * b0) * (g0 + b0) + (g1 + c * b1) * (g1 + b1)
-                 + (g2 + c * b2) * (g2 + b2) + squares)
+        total = scale[i] * ((g0 + c * b0) * (g0 + b0) + (g1 + c * b1) * (g1 + b1)
+                            + (g2 + c * b2) * (g2 + b2)) + mass[i] * squares
         factor[i] = 1.0 / total if total > 0.0 else 0.0
 
 
@@ -179,14 +182,15 @@ def dfsph_stiffness(
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def add_pressure_acceleration(
-    stiffness, mass, rest_density, f_start, f_index, f_grad, b_volume, b_start, b_index, b_grad,
-    scale, out,
+    stiffness, mass, rest_density, force_scale, f_start, f_index, f_grad, b_volume, b_start,
+    b_index, b_grad, scale, out,
 ):
-    """out_i -= scale (sum_j m_j (k_i + k_j) grad W_ij + c sum_b rho0_i V_b k_i grad W_ib).
+    """out_i -= scale s_i (sum_j m_j (k_i + k_j) grad W_ij + c sum_b rho0_i V_b k_i grad W_ib).
 
     The symmetric pressure acceleration with k = p / rho^2 (tutorial eq. 34; Akinci 2012 eq. 8
-    for the boundary term, c = BOUNDARY_PRESSURE_FACTOR = 1). DFSPH applies it to
-    velocities (scale = dt), WCSPH to accelerations (scale = 1).
+    for the boundary term, c = BOUNDARY_PRESSURE_FACTOR = 1); s_i = ``force_scale`` is the
+    formulation's factor (:mod:`multisph.multiphase`). DFSPH applies it to velocities
+    (scale = dt), WCSPH to accelerations (scale = 1).
     """
     n, dim = out.shape
     for i in nb.prange(n):
@@ -210,11 +214,12 @@ def add_pressure_acceleration(
                 a1 += c * b_grad[s, 1]
             if dim > 2:
                 a2 += c * b_grad[s, 2]
-        out[i, 0] -= scale * a0
+        si = scale * force_scale[i]
+        out[i, 0] -= si * a0
         if dim > 1:
-            out[i, 1] -= scale * a1
+            out[i, 1] -= si * a1
         if dim > 2:
-            out[i, 2] -= scale * a2
+            out[i, 2] -= si * a2
 
 
 @nb.njit(cache=True, parallel=True)

@@ -15,12 +15,12 @@ import numpy as np
 from multisph.boundary import build_boundary, sample_boundaries
 from multisph.kernels import KERNELS, kernel_value
 from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
+from multisph.multiphase import FORMULATIONS, SolverFields
 from multisph.operators import (
     add_to_velocity,
     integrate_positions,
     max_predicted_speed,
     max_speed,
-    summation_density,
 )
 from multisph.pressure import PRESSURE_SOLVERS
 from multisph.scene import Scene
@@ -81,6 +81,8 @@ class Simulation:
                                        self.kernel_kind, scene.particle_volume, self.dtype)
         _, self._b_cell_start, self._b_order = build_cells(self.boundary.position, self.grid)
 
+        self.formulation = FORMULATIONS[s["multiphase"]["formulation"]](s["multiphase"])
+        self.fields: SolverFields | None = None
         self.solver = PRESSURE_SOLVERS[s["pressure"]["solver"]](s["pressure"])
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
 
@@ -136,7 +138,7 @@ class Simulation:
             # is reused from step to step (the previous lists are overwritten)
             self.fluid_neighbors = find_neighbors(pos, pos, self.grid, cell_start, order,
                                                   self.kernel_kind, exclude_self=True,
-                                                  weights=self.state.mass,
+                                                  weights=self.formulation.neighbor_weights(self),
                                                   buffers=self._fluid_pairs)
             self.boundary_neighbors = find_neighbors(pos, self.boundary.position, self.grid,
                                                      self._b_cell_start, self._b_order,
@@ -144,12 +146,13 @@ class Simulation:
                                                      weights=self.boundary.volume,
                                                      buffers=self._boundary_pairs)
 
-    def compute_density(self) -> None:
-        """rho_i = m_i W(0) + sum_j m_j W_ij + rho0_i sum_b V_b W_ib (tutorial eq. 6; Akinci
-        2012 eq. 6), from the kernel sums of the current neighbour lists."""
-        s = self.state
-        summation_density(s.mass, s.rest_density, self.fluid_neighbors.kernel_sum,
-                          self.boundary_neighbors.kernel_sum, self._kernel_at_zero, s.density)
+    def compute_density(self) -> SolverFields:
+        """Densities from the kernel sums of the current neighbour lists, as the multiphase
+        formulation defines them (standard: rho_i = sum_j m_j W_ij + rho0_i sum_b V_b W_ib,
+        tutorial eq. 6 and Akinci 2012 eq. 6; density contrast: rho~_i = m_i delta_i), and the
+        solver fields that go with them."""
+        self.fields = self.formulation.update(self)
+        return self.fields
 
     def prepare(self) -> None:
         """Neighbours and position-dependent quantities for the current positions."""

@@ -10,7 +10,9 @@ from multisph import Scene, Simulation
 from multisph.kernels import kernel
 
 
-def brute_force_density(sim):
+def brute_force_density(sim, formulation="standard"):
+    """standard: rho_i = sum_j m_j W_ij; density_contrast: rho~_i = m_i sum_j W_ij (Solenthaler
+    & Pajarola 2008, eq. 4); both plus rho0_i sum_b V_b W_ib."""
     s, b = sim.state, sim.boundary
     x = s.position.astype(np.float64)
     h = sim.support_radius
@@ -28,7 +30,10 @@ def brute_force_density(sim):
         if boxsize is not None:
             d -= np.where(box > 0, box * np.round(d / np.where(box > 0, box, 1)), 0)
         w, _ = kernel(np.linalg.norm(d, axis=1), h, name, sim.dim)
-        density[i] = np.sum(s.mass[js] * w)
+        if formulation == "standard":
+            density[i] = np.sum(s.mass[js] * w)
+        else:
+            density[i] = s.mass[i] * np.sum(w)
     if b.count:
         bx = b.position.astype(np.float64)
         if boxsize is not None:
@@ -63,10 +68,11 @@ SCENES = {
 }
 
 
+@pytest.mark.parametrize("formulation", ["standard", "density_contrast"])
 @pytest.mark.parametrize("name", sorted(SCENES))
-def test_density_matches_brute_force(name):
+def test_density_matches_brute_force(name, formulation):
     data = {"materials": [{"name": "a", "density": 1000.0}, {"name": "b", "density": 300.0}],
-            **SCENES[name]}
+            "multiphase": {"formulation": formulation}, **SCENES[name]}
     data["simulation"] = {**data["simulation"], "precision": "float64"}
     sim = Simulation(Scene.from_dict(data))
     rng = np.random.default_rng(3)
@@ -76,7 +82,7 @@ def test_density_matches_brute_force(name):
         if sim.grid.period[k] > 0:
             x[:, k] = np.mod(x[:, k] - sim.grid.lower[k], sim.grid.period[k]) + sim.grid.lower[k]
     sim.prepare()
-    expected = brute_force_density(sim)
+    expected = brute_force_density(sim, formulation)
     np.testing.assert_allclose(sim.state.density, expected, rtol=1e-10)
 
 

@@ -38,14 +38,15 @@ class DFSPH(PressureSolver):
         self.relaxation = float(settings.get("relaxation") or 1.0)
 
     def prepare(self, sim) -> None:
-        sim.compute_density()
+        f = sim.compute_density()
         s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
-        dfsph_factor(s.mass, s.rest_density, fl.start, fl.index, fl.gradient, b.volume,
+        dfsph_factor(f.weight, f.rest, f.scale, fl.start, fl.index, fl.gradient, b.volume,
                      bl.start, bl.index, bl.gradient, s.dfsph_factor)
 
     def _solve(self, sim, dt: float, use_density: bool) -> tuple[int, float]:
         """Iterate until the mean error is below tolerance; returns (iterations, error)."""
         s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+        f = sim.fields
         total = s.density_stiffness if use_density else s.divergence_stiffness
         k = sim.scratch("dfsph_stiffness", total)
         pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
@@ -53,7 +54,7 @@ class DFSPH(PressureSolver):
             # Half of the last step's stiffness, as in SPlisHSPlasH: a full warm start cannot be
             # undone by the compression-only (clamped) source at a free surface.
             total *= 0.5
-            add_pressure_acceleration(total, s.mass, s.rest_density, *pairs, dt, s.velocity)
+            add_pressure_acceleration(total, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
         else:
             total[:] = 0.0
         tolerance = self.max_density_error if use_density else self.max_divergence_error
@@ -67,13 +68,13 @@ class DFSPH(PressureSolver):
         iterations = 0
         while True:
             error = dfsph_stiffness(
-                s.velocity, s.density, s.mass, s.rest_density, s.dfsph_factor, *pairs, dt,
+                s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs, dt,
                 use_density, self.clamp_negative, min_neighbors, self.relaxation, k,
             )
             converged = error <= tolerance and iterations >= min_iterations
             if converged or iterations >= self.max_iterations:
                 return iterations, error
-            add_pressure_acceleration(k, s.mass, s.rest_density, *pairs, dt, s.velocity)
+            add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             total += k
             iterations += 1
 
@@ -84,13 +85,14 @@ class DFSPH(PressureSolver):
         Without clamping the pressure equation M k = s / dt^2 is linear, with M k =
         (D rho / Dt of the velocity change dt G k) / dt and G the pressure acceleration of
         :func:`add_pressure_acceleration`; M is symmetric positive semi-definite for equal
-        masses. The Jacobi iteration of DFSPH damps smooth pressure modes (a vortex, a closed
+        weights w (single phase, or any phases in the density-contrast formulation). The Jacobi iteration of DFSPH damps smooth pressure modes (a vortex, a closed
         box) only very slowly, and without clamping it was measured to diverge; CG with the
         DFSPH factor alpha as Jacobi preconditioner converges in a few tens of iterations. The
         velocity is updated once, with the converged stiffness. There is no free surface in
         such problems, so the few-neighbour rule of the divergence source is not applied.
         """
         s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+        f = sim.fields
         pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
         n = s.count
         velocity_change = sim.scratch("cg_velocity", s.velocity)
@@ -98,15 +100,16 @@ class DFSPH(PressureSolver):
 
         def operator(k):
             velocity_change[:] = 0.0
-            add_pressure_acceleration(k, s.mass, s.rest_density, *pairs, -dt, velocity_change)
-            density_change(velocity_change, s.mass, s.rest_density, *pairs, change)
+            add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, -dt,
+                                      velocity_change)
+            density_change(velocity_change, f.weight, f.rest, *pairs, change)
             return change / dt
 
-        density_change(s.velocity, s.mass, s.rest_density, *pairs, change)
+        density_change(s.velocity, f.weight, f.rest, *pairs, change)
         source = dt * change.astype(np.float64)
         if use_density:
-            source += s.density - s.rest_density
-        inverse_rest = 1.0 / s.rest_density.astype(np.float64)
+            source += f.density - f.rest
+        inverse_rest = 1.0 / f.rest.astype(np.float64)
         residual = source / dt**2
         error = float(np.mean(np.abs(source) * inverse_rest))
         k = np.zeros(n)
@@ -130,7 +133,7 @@ class DFSPH(PressureSolver):
             rz = rz_next
             iterations += 1
         k_typed = k.astype(s.density.dtype)
-        add_pressure_acceleration(k_typed, s.mass, s.rest_density, *pairs, dt, s.velocity)
+        add_pressure_acceleration(k_typed, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
         total += k_typed
         return iterations, error
 
@@ -148,9 +151,10 @@ class DFSPH(PressureSolver):
             sim.add_acceleration(dt)
         with sim.timer("pressure"):
             pressure_iterations, error = self._solve(sim, dt, use_density=True)
+            # p = k rho^2 in the formulation's density (the relative density for density contrast)
             np.add(s.density_stiffness, s.divergence_stiffness, out=s.pressure)
-            s.pressure *= s.density
-            s.pressure *= s.density
+            s.pressure *= sim.fields.density
+            s.pressure *= sim.fields.density
         with sim.timer("other"):
             sim.viscosity.correct_velocity(sim)
         sim.advance_positions(dt)

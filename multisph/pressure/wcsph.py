@@ -13,7 +13,10 @@ from multisph.pressure.base import PressureSolver
 @nb.njit(cache=True, parallel=True)
 def tait_stiffness(density, rest_density, stiffness, exponent, clamp_negative, background,
                    pressure, k):
-    """Tait equation p = B ((rho / rho0)^gamma - 1) (Becker & Teschner 2007, eq. 6); k = p/rho^2.
+    """Tait equation p = B_i ((rho / rho0)^gamma - 1) (Becker & Teschner 2007, eq. 6); k = p/rho^2.
+
+    ``density`` and ``rest_density`` are the formulation's (:mod:`multisph.multiphase`), so the
+    ratio is rho~ / rho0 in the density-contrast formulation; B_i is per particle.
 
     ``background`` is added to the pressure used in the momentum equation: a constant pressure
     does not accelerate a smooth fluid, but keeps particles ordered where the flow has
@@ -21,7 +24,7 @@ def tait_stiffness(density, rest_density, stiffness, exponent, clamp_negative, b
     background c^2 rho0 the same way). ``pressure`` reports the Tait part.
     """
     for i in nb.prange(density.shape[0]):
-        p = stiffness * ((density[i] / rest_density[i]) ** exponent - 1.0)
+        p = stiffness[i] * ((density[i] / rest_density[i]) ** exponent - 1.0)
         if clamp_negative and p < 0.0:
             p = 0.0
         pressure[i] = p
@@ -29,25 +32,44 @@ def tait_stiffness(density, rest_density, stiffness, exponent, clamp_negative, b
 
 
 class WCSPH(PressureSolver):
-    """State-equation pressure with stiffness B (Pa) and exponent gamma."""
+    """State-equation pressure with exponent gamma and either one stiffness B (Pa) for every
+    phase or one speed of sound c (m/s), B_i = rho0_i c^2 / gamma.
+
+    One B gives the light phases of a multiphase scene a higher sound speed (c^2 = B gamma /
+    rho0), hence a smaller time step; one c gives every phase the same relative compression
+    per pressure, like the state equation p = c^2 (rho - rho0) of Solenthaler & Pajarola 2008.
+    """
 
     name = "wcsph"
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)
-        self.stiffness = float(settings.get("stiffness", 50000.0))
+        self.stiffness = float(settings.get("stiffness") or 50000.0)
+        speed = settings.get("sound_speed")
+        self.speed_of_sound = None if speed is None else float(speed)
         self.exponent = float(settings.get("exponent", 7.0))
         self.background_pressure = float(settings.get("background_pressure", 0.0))
 
+    def particle_stiffness(self, sim) -> np.ndarray:
+        s = sim.state
+        b = sim.scratch("wcsph_tait_b", s.density)
+        if self.speed_of_sound is None:
+            b[:] = self.stiffness
+        else:
+            np.multiply(s.rest_density, self.speed_of_sound**2 / self.exponent, out=b)
+        return b
+
     def prepare(self, sim) -> None:
-        sim.compute_density()
+        f = sim.compute_density()
         s = sim.state
         self._k = sim.scratch("wcsph_stiffness", s.density)
-        tait_stiffness(s.density, s.rest_density, self.stiffness, self.exponent,
+        tait_stiffness(f.density, f.rest, self.particle_stiffness(sim), self.exponent,
                        self.clamp_negative, self.background_pressure, s.pressure, self._k)
 
     def sound_speed(self, sim) -> float:
-        """c = sqrt(B gamma / rho0), the speed of sound of the Tait equation."""
+        """c = max_i sqrt(B_i gamma / rho0_i), the speed of sound of the Tait equation."""
+        if self.speed_of_sound is not None:
+            return self.speed_of_sound
         rho0 = float(np.min(sim.state.rest_density)) if sim.state.count else 1.0
         return float(np.sqrt(self.stiffness * self.exponent / rho0))
 
@@ -60,8 +82,8 @@ class WCSPH(PressureSolver):
         with sim.timer("other"):
             sim.non_pressure_acceleration()
         with sim.timer("pressure"):
-            fl, bl, b = sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
-            add_pressure_acceleration(self._k, s.mass, s.rest_density, fl.start, fl.index,
+            fl, bl, b, f = sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary, sim.fields
+            add_pressure_acceleration(self._k, f.weight, f.rest, f.scale, fl.start, fl.index,
                                       fl.gradient, b.volume, bl.start, bl.index, bl.gradient,
                                       1.0, s.acceleration)
         with sim.timer("other"):

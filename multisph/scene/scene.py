@@ -62,7 +62,8 @@ PRESSURE_KEYS = {
         "relaxation": ("float", 1.0, (0.05, 1.0)),
     },
     "wcsph": {
-        "stiffness": ("float", 50000.0, "positive"),
+        "stiffness": ("float", None, "positive"),  # default 50000 Pa unless sound_speed is set
+        "sound_speed": ("float", None, "positive"),
         "exponent": ("float", 7.0, "positive"),
         "background_pressure": ("float", 0.0, "non-negative"),
     },
@@ -73,6 +74,9 @@ VISCOSITY_KEYS = {
     "xsph_factor": ("float", 0.05, (0.0, 1.0)),
 }
 BOUNDARY_HANDLING_KEYS = {"method": ("choice", "akinci2012", ("akinci2012",))}
+MULTIPHASE_KEYS = {
+    "formulation": ("choice", "density_contrast", ("density_contrast", "standard")),
+}
 OUTPUT_KEYS = {
     "fps": ("float", 25.0, "positive"),
     "checkpoint_every": ("int", 1, (1, 1_000_000)),
@@ -110,7 +114,7 @@ BOUNDARY_COMMON = {
     "volume": ("choice", "auto", ("auto", "akinci2012", "lattice")),
 }
 SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "boundary_handling",
-            "materials", "fluid_blocks", "boundaries", "output")
+            "multiphase", "materials", "fluid_blocks", "boundaries", "output")
 
 
 def _fmt(value) -> str:
@@ -337,7 +341,12 @@ def validate(data: dict, source: str) -> dict:
                        if isinstance(p_table, dict) else p_table, PRESSURE_COMMON)["solver"]
     out["pressure"] = v.section("[pressure]", p_table, {**PRESSURE_COMMON,
                                                          **PRESSURE_KEYS[solver]})
+    if solver == "wcsph" and None not in (out["pressure"]["stiffness"],
+                                          out["pressure"]["sound_speed"]):
+        v.fail("[pressure]", "sound_speed", out["pressure"]["sound_speed"],
+               "give either stiffness (one Tait B for all phases) or sound_speed, not both")
     out["viscosity"] = v.section("[viscosity]", data.get("viscosity", {}), VISCOSITY_KEYS)
+    out["multiphase"] = v.section("[multiphase]", data.get("multiphase", {}), MULTIPHASE_KEYS)
     out["boundary_handling"] = v.section("[boundary_handling]",
                                          data.get("boundary_handling", {}),
                                          BOUNDARY_HANDLING_KEYS)

@@ -11,13 +11,17 @@ from multisph.viscosity.base import ViscosityModel
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def morris_viscosity(
-    position, velocity, density, mass, rest_density, nu, f_start, f_index, f_grad,
+    position, velocity, density, mass, force_scale, rest_density, nu, f_start, f_index, f_grad,
     b_position, b_volume, b_normal, b_depth, b_start, b_index, b_grad, smoothing_length,
     spacing, no_slip, period, out,
 ):
-    """a_i += sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2) v_ij.
+    """a_i += s_i sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2)
+    v_ij.
 
-    Morris et al. 1997, eq. 8, with dynamic viscosity mu = rho0 nu per particle. With
+    Morris et al. 1997, eq. 8, with dynamic viscosity mu = rho0 nu per particle. ``density``,
+    ``mass`` and s = ``force_scale`` are the multiphase formulation's fields (weights w and
+    densities; in the density-contrast formulation this is the viscosity force of Solenthaler
+    & Pajarola 2008, eq. 8, with m_j / rho_j = 1 / delta_j). With
     ``no_slip`` the boundary particles enter with mass rho0_i V_b, density rho0_i and the
     fluid's viscosity, and with the extrapolated velocity of Morris et al. 1997 (section 3.3):
     v_ib = beta v_i, beta = min(1.5, 1 + d_b / d_i), where d_b is the boundary particle's depth
@@ -65,11 +69,12 @@ def morris_viscosity(
                     a1 += c * velocity[i, 1]
                 if dim > 2:
                     a2 += c * velocity[i, 2]
-        out[i, 0] += a0
+        si = force_scale[i]
+        out[i, 0] += si * a0
         if dim > 1:
-            out[i, 1] += a1
+            out[i, 1] += si * a1
         if dim > 2:
-            out[i, 2] += a2
+            out[i, 2] += si * a2
 
 
 class Morris1997(ViscosityModel):
@@ -78,9 +83,11 @@ class Morris1997(ViscosityModel):
     name = "morris1997"
 
     def add_acceleration(self, sim) -> None:
-        s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+        s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
+                           sim.fields)
         morris_viscosity(
-            s.position, s.velocity, s.density, s.mass, s.rest_density, s.kinematic_viscosity,
+            s.position, s.velocity, f.density, f.weight, f.scale, s.rest_density,
+            s.kinematic_viscosity,
             fl.start, fl.index, fl.gradient, b.position, b.volume, b.normal, b.depth, bl.start,
             bl.index, bl.gradient, sim.smoothing_length, sim.particle_diameter, self.no_slip,
             sim.period, s.acceleration,

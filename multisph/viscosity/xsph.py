@@ -52,6 +52,7 @@ class XSPH(ViscosityModel):
     def correct_velocity(self, sim) -> None:
         s, fl = sim.state, sim.fluid_neighbors
         correction = sim.scratch("xsph_correction", s.velocity)
-        xsph_correction(s.position, s.velocity, s.density, s.mass, fl.start, fl.index,
-                        sim.support_radius, sim.kernel_kind, self.epsilon, sim.period, correction)
+        xsph_correction(s.position, s.velocity, sim.fields.density, sim.fields.weight, fl.start,
+                        fl.index, sim.support_radius, sim.kernel_kind, self.epsilon, sim.period,
+                        correction)
         s.velocity += correction

@@ -30,11 +30,12 @@ def periodic_box(clamp: bool) -> Simulation:
 def mean_divergence_error(sim, dt):
     from multisph.operators import density_change
 
-    s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+    s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
+                       sim.fields)
     out = np.empty(s.count)
-    density_change(s.velocity, s.mass, s.rest_density, fl.start, fl.index, fl.gradient,
+    density_change(s.velocity, f.weight, f.rest, fl.start, fl.index, fl.gradient,
                    b.volume, bl.start, bl.index, bl.gradient, out)
-    return float(np.mean(np.abs(dt * out) / s.rest_density))
+    return float(np.mean(np.abs(dt * out) / f.rest))
 
 
 def test_divergence_solve_both_signs_reaches_tolerance():
@@ -61,13 +62,14 @@ def test_jacobi_stalls_on_smooth_modes():
 def _jacobi_iterations(sim, dt):
     from multisph.operators import add_pressure_acceleration, dfsph_stiffness
 
-    s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+    s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
+                       sim.fields)
     pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
     k = np.empty(s.count)
     for iteration in range(2000):
-        error = dfsph_stiffness(s.velocity, s.density, s.mass, s.rest_density, s.dfsph_factor,
+        error = dfsph_stiffness(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
                                 *pairs, dt, False, False, 7, 0.5, k)
         if error <= sim.solver.max_divergence_error:
             return iteration
-        add_pressure_acceleration(k, s.mass, s.rest_density, *pairs, dt, s.velocity)
+        add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
     return 2000
