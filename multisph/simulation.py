@@ -14,8 +14,8 @@ import numpy as np
 
 from multisph.boundary import build_boundary, sample_boundaries
 from multisph.kernels import KERNELS, kernel_value
-from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
 from multisph.multiphase import FORMULATIONS, SolverFields
+from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
 from multisph.operators import (
     add_to_velocity,
     integrate_positions,

@@ -2,10 +2,11 @@
 
 Every pass of the solvers is written once, for the generic SPH sums
 
-    density:      rho_i   = w_i W(0) + sum_j w_j W_ij + rest_i sum_b V_b W_ib
-    continuity:   D rho_i / Dt = sum_j w_j (v_i - v_j) . grad W_ij + rest_i sum_b V_b v_i . grad W_ib
-    pressure:     a_i = -scale_i (sum_j w_j (k_i + k_j) grad W_ij + rest_i k_i sum_b V_b grad W_ib),
-                  k = p / rho^2
+    density:     rho_i = w_i W(0) + sum_j w_j W_ij + rest_i sum_b V_b W_ib
+    continuity:  D rho_i / Dt = sum_j w_j (v_i - v_j) . grad W_ij
+                                + rest_i sum_b V_b v_i . grad W_ib
+    pressure:    a_i = -scale_i (sum_j w_j (k_i + k_j) grad W_ij
+                                 + rest_i k_i sum_b V_b grad W_ib),   k = p / rho^2
 
 over the arrays of :class:`SolverFields`. The standard formulation sets w = m, rest = rho0 and
 scale = 1; the density-contrast formulation sets w = V, rest = 1 and scale = 1 / rho0 (see

@@ -85,7 +85,8 @@ class DFSPH(PressureSolver):
         Without clamping the pressure equation M k = s / dt^2 is linear, with M k =
         (D rho / Dt of the velocity change dt G k) / dt and G the pressure acceleration of
         :func:`add_pressure_acceleration`; M is symmetric positive semi-definite for equal
-        weights w (single phase, or any phases in the density-contrast formulation). The Jacobi iteration of DFSPH damps smooth pressure modes (a vortex, a closed
+        weights w (single phase, or any phases in the density-contrast formulation). The
+        Jacobi iteration of DFSPH damps smooth pressure modes (a vortex, a closed
         box) only very slowly, and without clamping it was measured to diverge; CG with the
         DFSPH factor alpha as Jacobi preconditioner converges in a few tens of iterations. The
         velocity is updated once, with the converged stiffness. There is no free surface in
