@@ -25,6 +25,7 @@ from multisph.operators import (
 from multisph.pressure import PRESSURE_SOLVERS
 from multisph.scene import Scene
 from multisph.state import ParticleState
+from multisph.tension import build_tension_models
 from multisph.viscosity import VISCOSITY_MODELS
 
 
@@ -85,6 +86,7 @@ class Simulation:
         self.fields: SolverFields | None = None
         self.solver = PRESSURE_SOLVERS[s["pressure"]["solver"]](s["pressure"])
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
+        self.tension = build_tension_models(s)
 
         self.time = 0.0
         self.step_count = 0
@@ -163,9 +165,11 @@ class Simulation:
 
     # -------------------------------------------------------------- the step
     def non_pressure_acceleration(self) -> None:
-        """a = g + viscosity (+ the other non-pressure effects)."""
+        """a = g + viscosity + surface and interfacial tension."""
         self.state.acceleration[:] = self.gravity
         self.viscosity.add_acceleration(self)
+        for model in self.tension:
+            model.add_acceleration(self)
 
     def choose_time_step(self) -> float:
         """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits."""
@@ -178,7 +182,8 @@ class Simulation:
             if vmax > 0.0:
                 dt = self.cfl_factor * 0.4 * self.particle_diameter / vmax
             dt = float(np.clip(dt, self.min_dt, self.max_dt))
-        limit = min(self.viscosity.time_step_limit(self), self.solver.time_step_limit(self))
+        limit = min(self.viscosity.time_step_limit(self), self.solver.time_step_limit(self),
+                    *(model.time_step_limit(self) for model in self.tension))
         self.dt = min(dt, limit)
         return self.dt
 

@@ -88,6 +88,15 @@ MATERIAL_KEYS = {
     "name": ("str", _REQUIRED, None),
     "density": ("float", _REQUIRED, "positive"),
     "viscosity": ("float", 0.0, "non-negative"),
+    # tension against empty space (N/m), used by [surface_tension] method
+    "surface_tension": ("float", 0.0, "non-negative"),
+    "color": ("color", None, None),  # [r, g, b] in 0..1 for pictures
+}
+SURFACE_TENSION_KEYS = {"method": ("choice", "none", ("none", "akinci2013"))}
+INTERFACIAL_TENSION_KEYS = {"method": ("choice", "none", ("none", "morris2000"))}
+INTERFACE_KEYS = {
+    "materials": ("names", _REQUIRED, 2),
+    "tension": ("float", _REQUIRED, "non-negative"),  # N/m
 }
 BLOCK_KEYS = {
     "material": ("str", _REQUIRED, None),
@@ -114,7 +123,8 @@ BOUNDARY_COMMON = {
     "volume": ("choice", "auto", ("auto", "akinci2012", "lattice")),
 }
 SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "boundary_handling",
-            "multiphase", "materials", "fluid_blocks", "boundaries", "output")
+            "multiphase", "surface_tension", "interfacial_tension", "materials", "interfaces",
+            "fluid_blocks", "boundaries", "output")
 
 
 def _fmt(value) -> str:
@@ -179,6 +189,17 @@ class _Validator:
                     not all(isinstance(v, int | float) and not isinstance(v, bool)
                             and math.isfinite(v) for v in value)):
                 self.fail(where, key, value, f"must be a list of {dim} finite numbers")
+            return [float(v) for v in value]
+        if kind == "names":
+            if (not isinstance(value, list) or len(value) != constraint
+                    or not all(isinstance(v, str) and v for v in value)):
+                self.fail(where, key, value, f"must be a list of {constraint} material names")
+            return list(value)
+        if kind == "color":
+            if (not isinstance(value, list) or len(value) != 3
+                    or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                               and 0.0 <= v <= 1.0 for v in value)):
+                self.fail(where, key, value, "must be a list of 3 numbers in [0, 1] (r, g, b)")
             return [float(v) for v in value]
         if kind == "bools":
             if (not isinstance(value, list) or len(value) != self.dim or
@@ -363,6 +384,28 @@ def validate(data: dict, source: str) -> dict:
             v.fail(f"[[materials]] #{i + 1}", "name", mat["name"], "must be unique")
         out["materials"].append(mat)
     names = [m["name"] for m in out["materials"]]
+    out["surface_tension"] = v.section("[surface_tension]", data.get("surface_tension", {}),
+                                       SURFACE_TENSION_KEYS)
+    out["interfacial_tension"] = v.section("[interfacial_tension]",
+                                           data.get("interfacial_tension", {}),
+                                           INTERFACIAL_TENSION_KEYS)
+    out["interfaces"] = []
+    interfaces = data.get("interfaces", [])
+    if not isinstance(interfaces, list):
+        raise SceneError(f"{source}: [[interfaces]] must be an array of tables")
+    for i, entry in enumerate(interfaces):
+        where = f"[[interfaces]] #{i + 1}"
+        spec = v.section(where, entry, INTERFACE_KEYS)
+        pair = spec["materials"]
+        for name in pair:
+            if name not in names:
+                v.fail(where, "materials", pair,
+                       "allowed material names are " + ", ".join(repr(n) for n in names))
+        if pair[0] == pair[1]:
+            v.fail(where, "materials", pair, "must name two different materials")
+        if any(set(pair) == set(other["materials"]) for other in out["interfaces"]):
+            v.fail(where, "materials", pair, "this pair already has an [[interfaces]] entry")
+        out["interfaces"].append(spec)
 
     out["fluid_blocks"] = []
     for i, b in enumerate(data.get("fluid_blocks", [])):
