@@ -1,0 +1,171 @@
+"""Three-fluid double dam break: multisph against SPlisHSPlasH on the same scene, in the same run.
+
+    python benchmarks/double_dam_break_benchmark.py [--stop-at 1.0] [--repeat N] [--max-steps N]
+
+The scene is SPlisHSPlasH's DoubleDamBreakMultiPhase, blocks variant (the third fluid starts as
+a block instead of entering through an emitter): examples/double_dam_break_3d.toml for multisph
+(density contrast formulation) and shared/peers/scenes/DoubleDamBreakMultiPhase_blocks.json for
+SPlisHSPlasH. Both fill the blocks with the same 8,596 particles at the same positions. Each
+simulator runs in its own process (so peak memory is its own); the rounds alternate the order of
+the two. Figures count fluid particles only and steps after the first; the load average of the
+machine is recorded before and after every run. The per-round figures and ratios go to
+benchmarks/results/double_dam_break.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+from datetime import date, datetime
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from dam_break_benchmark import PEERS, ROOT, ROWS, _child  # noqa: E402
+from splishsplash_runner import run_splishsplash  # noqa: E402
+
+SCENE = ROOT / "examples" / "double_dam_break_3d.toml"
+PEER_SCENE = PEERS / "DoubleDamBreakMultiPhase_blocks.json"
+
+EXTRA_ROWS = [
+    ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
+    ("simulated time s", "simulated_time", "{:.3f}"),
+    ("wall s to the end (steps after the first)", "wall_s", "{:.1f}"),
+    ("particles outside the box at the end", "outside_container", "{}"),
+    ("particles removed", "removed", "{}"),
+]
+
+
+def _peer(stop_at: float, max_steps: int | None) -> dict:
+    """SPlisHSPlasH's figures under the names of dam_break_benchmark.run_multisph."""
+    peer = run_splishsplash(PEER_SCENE, stop_at, max_steps)
+    return {
+        "simulator": "SPlisHSPlasH",
+        "fluid_particles": peer.get("fluid_particles"),
+        "steps": peer.get("steps"),
+        "simulated_time": peer.get("sim_time_s"),
+        "ms_per_step": peer.get("ms_per_step"),
+        "particle_steps_per_s": peer.get("fluid_particle_steps_per_s"),
+        "neighbor_ms": peer.get("neighbour_search_ms"),
+        "pressure_ms": peer.get("pressure_solve_ms"),
+        "divergence_ms": peer.get("divergence_solve_ms"),
+        "rest_ms": peer.get("rest_ms"),
+        "mean_pressure_iterations": peer.get("pressure_iterations_mean"),
+        "mean_divergence_iterations": peer.get("divergence_iterations_mean"),
+        "peak_rss_mib": peer.get("peak_rss_mib"),
+        "raw": peer,
+    }
+
+
+def _derived(r: dict) -> dict:
+    """Figures both simulators get from the common ones."""
+    steps = r.get("steps") or 0
+    # multisph counts the steps after the first; SPlisHSPlasH's count includes the first
+    timed = steps if r["simulator"] == "multisph" else steps - 1
+    r["mps"] = (r.get("particle_steps_per_s") or 0.0) / 1e6
+    if r.get("ms_per_step") is not None:
+        r["wall_s"] = r["ms_per_step"] * timed / 1e3
+    if r.get("pressure_ms") is not None and r.get("mean_pressure_iterations"):
+        r["pressure_ms_per_iteration"] = r["pressure_ms"] / r["mean_pressure_iterations"]
+    return r
+
+
+def _timed(run, *args) -> dict:
+    before = os.getloadavg()
+    start = datetime.now().isoformat(timespec="seconds")
+    r = _derived(run(*args))
+    r["started"] = start
+    r["load_before"] = before
+    r["load_after"] = os.getloadavg()
+    return r
+
+
+def _median_table(rounds: list[list[dict]]) -> list[dict]:
+    """Per simulator, the median over the rounds of every numeric figure."""
+    out = []
+    for simulator in ("multisph", "SPlisHSPlasH"):
+        runs = [r for pair in rounds for r in pair if r["simulator"] == simulator]
+        if not runs:
+            continue
+        med: dict = {"simulator": simulator}
+        for key in {k for r in runs for k, v in r.items() if isinstance(v, int | float)}:
+            values = [r[key] for r in runs if isinstance(r.get(key), int | float)]
+            med[key] = float(np.median(values))
+        out.append(med)
+    return out
+
+
+def _print_table(results: list[dict]) -> None:
+    print("| figure | " + " | ".join(r["simulator"] for r in results) + " |")
+    print("|---|" + "---|" * len(results))
+    for label, key, fmt in ROWS + EXTRA_ROWS:
+        cells = []
+        for r in results:
+            value = r.get(key)
+            if value is None:
+                cells.append("n/a")
+            elif fmt == "{}" or fmt.endswith(",}"):
+                cells.append(fmt.format(int(round(value))))
+            else:
+                cells.append(fmt.format(value))
+        print(f"| {label} | " + " | ".join(cells) + " |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stop-at", type=float, default=1.0)
+    parser.add_argument("--max-steps", type=int, default=None)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="alternate the two simulators this many times (the machine is "
+                             "shared: each round gives a ratio, the median is reported)")
+    parser.add_argument("--skip-splash", action="store_true")
+    parser.add_argument("--output", type=Path,
+                        default=ROOT / "benchmarks" / "results" / "double_dam_break.json")
+    args = parser.parse_args()
+    runners = [("multisph", lambda: _timed(_child, SCENE, args.stop_at, args.max_steps))]
+    if not args.skip_splash:
+        runners.append(("SPlisHSPlasH", lambda: _timed(_peer, args.stop_at, args.max_steps)))
+    load_start = os.getloadavg()
+    rounds = []
+    for i in range(args.repeat):
+        order = runners if i % 2 == 0 else runners[::-1]  # alternate who runs first
+        pair = {name: run() for name, run in order}
+        rounds.append([pair[name] for name, _ in runners])
+        print(f"round {i + 1}: " + ", ".join(
+            f"{r['simulator']} {r['ms_per_step']:.1f} ms/step ({r['steps']} steps, load "
+            f"{r['load_before'][0]:.2f} -> {r['load_after'][0]:.2f})"
+            for r in rounds[-1]), flush=True)
+    load_end = os.getloadavg()
+    ratios = [p[0]["particle_steps_per_s"] / p[1]["particle_steps_per_s"]
+              for p in rounds if len(p) == 2 and p[1]["particle_steps_per_s"]]
+    print(f"\n# Double dam break (three fluids, blocks variant), to t = {args.stop_at} s"
+          f"{'' if args.max_steps is None else f' or {args.max_steps} steps'}; "
+          f"{date.today()}, {platform.node()}, {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} cores; load average (1 min) {load_start[0]:.2f} at the start, "
+          f"{load_end[0]:.2f} at the end")
+    print(f"\n## Median over {len(rounds)} round(s) of every figure")
+    _print_table(_median_table(rounds))
+    if ratios:
+        median_round = rounds[int(np.argsort(ratios)[len(ratios) // 2])]
+        print("\n## The round with the median ratio")
+        _print_table(median_round)
+        print("\nratio multisph / SPlisHSPlasH fluid particle-steps per second, per round: "
+              + ", ".join(f"{r:.3f}" for r in ratios)
+              + f"; median {float(np.median(ratios)):.3f}")
+    args.output.parent.mkdir(exist_ok=True)
+    args.output.write_text(json.dumps({
+        "scene": str(SCENE.relative_to(ROOT)), "peer_scene": str(PEER_SCENE),
+        "stop_at": args.stop_at, "max_steps": args.max_steps, "date": str(date.today()),
+        "cpu_count": os.cpu_count(), "load_start": load_start, "load_end": load_end,
+        "ratios": ratios, "median_ratio": float(np.median(ratios)) if ratios else None,
+        "rounds": rounds}, indent=1, default=str))
+    print(f"\nwritten: {args.output}")
+
+
+if __name__ == "__main__":
+    main()
