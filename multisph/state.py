@@ -56,8 +56,9 @@ class ParticleState:
         dtype: type = np.float64,
     ) -> ParticleState:
         n, dim = np.shape(position)
-        vec = lambda a: np.ascontiguousarray(np.reshape(a, (n, dim)), dtype=dtype)  # noqa: E731
-        sca = lambda a: np.ascontiguousarray(np.broadcast_to(a, (n,)), dtype=dtype)  # noqa: E731
+        # copies: the state owns writable arrays (broadcast views would be read-only)
+        vec = lambda a: np.array(np.reshape(a, (n, dim)), dtype=dtype)  # noqa: E731
+        sca = lambda a: np.array(np.broadcast_to(a, (n,)), dtype=dtype)  # noqa: E731
         return cls(
             position=vec(position),
             velocity=vec(velocity),
@@ -70,7 +71,7 @@ class ParticleState:
             dfsph_factor=np.zeros(n, dtype=dtype),
             density_stiffness=np.zeros(n, dtype=dtype),
             divergence_stiffness=np.zeros(n, dtype=dtype),
-            material=np.ascontiguousarray(np.broadcast_to(material, (n,)), dtype=np.int32),
+            material=np.array(np.broadcast_to(material, (n,)), dtype=np.int32),
             particle_id=np.arange(n, dtype=np.int64),
         )
 

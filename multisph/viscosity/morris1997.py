@@ -94,8 +94,17 @@ class Morris1997(ViscosityModel):
         )
 
     def time_step_limit(self, sim) -> float:
-        """Explicit viscous stability, dt <= 0.125 h^2 / nu (Morris et al. 1997, eq. 11)."""
-        nu = float(np.max(sim.state.kinematic_viscosity)) if sim.state.count else 0.0
+        """Explicit viscous stability, dt <= 0.125 h^2 / nu (Morris et al. 1997, eq. 11).
+
+        Between phases a pair carries (mu_i + mu_j) / 2, so a light particle next to a viscous
+        heavy one diffuses momentum with nu_eff = (mu_i + mu_max) / (2 rho0_i): the bound uses
+        the largest such nu_eff (nu itself for one phase).
+        """
+        s = sim.state
+        if not s.count:
+            return float("inf")
+        mu = s.rest_density * s.kinematic_viscosity
+        nu = float(np.max((mu + mu.max()) / (2.0 * s.rest_density)))
         if nu <= 0.0:
             return float("inf")
         return 0.125 * sim.smoothing_length**2 / nu

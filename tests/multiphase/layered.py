@@ -21,19 +21,25 @@ SOLVERS = {
     # pressure and its sound speed sets the time step. One sound speed for all phases
     # (sound_speed = 40) blew up at 1:1000.
     "wcsph": {"solver": "wcsph", "stiffness": HEAVY * 40.0**2 / 7.0},
+    # one speed of sound for all phases: a 3x (1:10) larger time step than one B
+    "wcsph_sound_speed": {"solver": "wcsph", "sound_speed": 40.0},
 }
 
 
-def two_layer_scene(ratio: float, solver: str, formulation: str = "density_contrast") -> Scene:
+def two_layer_scene(ratio: float, solver: str, formulation: str = "density_contrast",
+                    viscosity: float = 0.0) -> Scene:
+    """``viscosity`` > 0: Morris viscosity with that kinematic viscosity (m^2/s) in both
+    phases instead of XSPH smoothing."""
     return Scene.from_dict({
         "name": f"two_layer_{solver}_{ratio:g}",
         "simulation": {"dimension": 2, "particle_radius": RADIUS},
         "time": {"max_dt": 0.001},  # 2 ms leaves DFSPH jittering at ~1.5 cm/s
         "pressure": SOLVERS[solver],
-        "viscosity": {"method": "xsph", "xsph_factor": 0.05},
+        "viscosity": ({"method": "morris1997"} if viscosity > 0.0
+                      else {"method": "xsph", "xsph_factor": 0.05}),
         "multiphase": {"formulation": formulation},
-        "materials": [{"name": "heavy", "density": HEAVY},
-                      {"name": "light", "density": HEAVY / ratio}],
+        "materials": [{"name": "heavy", "density": HEAVY, "viscosity": viscosity},
+                      {"name": "light", "density": HEAVY / ratio, "viscosity": viscosity}],
         "fluid_blocks": [
             {"material": "heavy", "min": [0.0, 0.0], "max": [WIDTH, LAYER]},
             {"material": "light", "min": [0.0, LAYER], "max": [WIDTH, 2 * LAYER]},
@@ -43,7 +49,7 @@ def two_layer_scene(ratio: float, solver: str, formulation: str = "density_contr
     })
 
 
-def settle(scene: Scene, settle_time: float = 1.0, average_time: float = 0.3):
+def settle(scene: Scene, settle_time: float = 1.5, average_time: float = 0.3):
     """Run to rest, then average each particle's pressure and density over ``average_time``.
 
     Returns a dict of arrays indexed by particle id, and the simulation.
@@ -99,13 +105,13 @@ def profile_errors(result, support, band=0.05):
 
     Bands of height ``band`` more than a support radius from the walls, the interface and the
     free surface (3 spacings, as for one phase) are averaged and compared with the exact band
-    average. Within a support radius of a steep kink of the profile the SPH pressure is smooth,
-    as at a free surface, so continuity is checked from outside: each layer's bands are fitted
-    by a line and extrapolated to the interface.
+    average. Continuity: the pressures of the particle rows right below and right above the
+    interface (within one spacing), each carried to the interface with its own phase's
+    hydrostatic slope, must agree.
 
-    Returns (relative band errors, the jump of the extrapolations at the interface relative to
-    p_I + rho_h g h: the interface pressure plus the heavy pressure change over one support
-    radius h, the finest pressure change the kernel resolves).
+    Returns (relative band errors, the jump at the interface relative to p_I + rho_h g h: the
+    interface pressure plus the heavy pressure change over one support radius h, the finest
+    change the kernel resolves).
     """
     x, y = result["position"][:, 0], result["position"][:, 1]
     p, m = result["pressure"], result["material"]
@@ -113,9 +119,10 @@ def profile_errors(result, support, band=0.05):
     interface = interface_height(result)[0].mean()
     surface = y.max() + RADIUS
     exact = layered_pressure(y, interface, surface, heavy_rho, light_rho)
-    inside = ((y > support) & (x > support) & (x < WIDTH - support)
-              & (y < surface - 3.0 * SPACING) & (np.abs(y - interface) > support))
-    errors, fits = [], {0: ([], []), 1: ([], [])}
+    away = (x > support) & (x < WIDTH - support)
+    inside = (away & (y > support) & (y < surface - 3.0 * SPACING)
+              & (np.abs(y - interface) > support))
+    errors = []
     for phase, lo, hi in ((0, support, interface - support),
                           (1, interface + support, surface - 3.0 * SPACING)):
         count = max(1, int(round((hi - lo) / band)))
@@ -124,9 +131,10 @@ def profile_errors(result, support, band=0.05):
             layer = inside & (m == phase) & (y >= a) & (y < b)
             if layer.sum() > 10:
                 errors.append(p[layer].mean() / exact[layer].mean() - 1.0)
-                fits[phase][0].append(y[layer].mean())
-                fits[phase][1].append(p[layer].mean())
-    at_interface = [np.polyval(np.polyfit(*fits[phase], 1), interface) for phase in (0, 1)]
+    below = away & (m == 0) & (y > interface - SPACING)
+    above = away & (m == 1) & (y < interface + SPACING)
+    p_below = np.mean(p[below] - heavy_rho * GRAVITY * (interface - y[below]))
+    p_above = np.mean(p[above] + light_rho * GRAVITY * (y[above] - interface))
     p_interface = light_rho * GRAVITY * (surface - interface)
-    jump = (at_interface[0] - at_interface[1]) / (p_interface + heavy_rho * GRAVITY * support)
+    jump = (p_below - p_above) / (p_interface + heavy_rho * GRAVITY * support)
     return np.array(errors), jump
