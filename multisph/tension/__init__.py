@@ -7,10 +7,14 @@ coefficients are per material (``surface_tension``) and per pair of materials
 
 from __future__ import annotations
 
+from multisph.tension.akinci2013 import Akinci2013
 from multisph.tension.base import TensionModel
+from multisph.tension.morris2000 import Morris2000
 
-SURFACE_TENSION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel}
-INTERFACIAL_TENSION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel}
+SURFACE_TENSION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel,
+                                                          Akinci2013.name: Akinci2013}
+INTERFACIAL_TENSION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel,
+                                                              Morris2000.name: Morris2000}
 
 
 def build_tension_models(settings: dict) -> list[TensionModel]:
@@ -22,5 +26,5 @@ def build_tension_models(settings: dict) -> list[TensionModel]:
     return [m for m in models if m.active]
 
 
-__all__ = ["INTERFACIAL_TENSION_MODELS", "SURFACE_TENSION_MODELS", "TensionModel",
-           "build_tension_models"]
+__all__ = ["INTERFACIAL_TENSION_MODELS", "SURFACE_TENSION_MODELS", "Akinci2013", "Morris2000",
+           "TensionModel", "build_tension_models"]
