@@ -11,10 +11,11 @@ it gives the pressure jump sigma kappa of Laplace's law. Morris 2000 ("Simulatin
 with smoothed particle hydrodynamics", Int. J. Numer. Meth. Fluids 33, 333-353) writes it in SPH:
 the colour gradient as a difference sum with the particle volume V_j = m_j / rho_j,
 
-    n_i = sum_j V_j (c_j - c_i) grad_i W_ij,
+    n_i = sum_j V_j (c~_j - c~_i) grad_i W_ij,   c~_i = sum_j V_j c_j W_ij / sum_j V_j W_ij,
 
-unit normals only where |n_i| exceeds a small threshold eps = 0.01 / h, and the
-curvature only from those "reliable" normals. The divergence of the unit normals is the
+(c~ is the colour smoothed over one support, the sums including i itself), unit normals only
+where |n_i| exceeds a small threshold eps = 0.01 / h, and the curvature only from those
+"reliable" normals. The divergence of the unit normals is the
 normalised (reproducing) divergence of Adami, Hu & Adams 2010 ("A new surface-tension
 formulation for multi-phase SPH using a reproducing divergence approximation", J. Comput.
 Phys. 229, 5011-5021):
@@ -22,22 +23,30 @@ Phys. 229, 5011-5021):
     kappa_i = -div(n^_i) = d sum_j V_j (n^_i - n^_j) . grad_i W_ij / sum_j V_j |x_ij| |grad_i W_ij|,
 
 both sums over the neighbours j with reliable normals. Here grad_i W_ij = F(r) x_ij with
-x_ij = x_i - x_j and F = W'(r) / r < 0, so sum_j V_j (n^_j - n^_i) . grad_i W_ij estimates
-div(n^) sum_j V_j |x_ij| |grad_i W_ij| / d for a linear field; the denominator makes the
-estimate exact for linear fields whatever the number of reliable neighbours (the interface band
-truncates the support). Signs: c = 1 inside a drop, so n = grad c points inwards, div(n^) =
--(d - 1) / R and kappa = +(d - 1) / R > 0 for a convex drop of phase a; f = sigma kappa n then
-points inwards and compresses the drop, whose pressure rises by sigma (d - 1) / R.
+x_ij = x_i - x_j and F = W'(r) / r < 0, so for a linear field sum_j V_j (n^_j - n^_i) . grad_i W_ij
+estimates div(n^) sum_j V_j |x_ij| |grad_i W_ij| / d where the neighbours surround i evenly; the
+denominator, summed over the same reliable neighbours, corrects the estimate for the part of
+the support that the edge of the interface band cuts off (it corrects the magnitude, not the
+anisotropy of a one-sided neighbourhood: at the band's edges the curvature is overestimated,
+by +3 % net in the Laplace tests).
+
+Signs: c = 1 inside a drop, so n = grad c points inwards, div(n^) = -(d - 1) / R and
+kappa = +(d - 1) / R > 0 for a convex drop of phase a; f = sigma kappa n then points inwards
+and compresses the drop, whose pressure rises by sigma (d - 1) / R.
 
 The acceleration is a_i = f_i / rho_i with the physical density rho_i of each particle.
 
 Decisions of this implementation:
 
+* The colour is smoothed before its gradient is taken. With the raw colour (0 or 1) the normals
+  of a lattice staircase are so noisy that the curvature, weighted across the band, came out
+  12-19 % too high for R = 10 and 20 spacings (Laplace pressure jump +12 to +16 %, measured);
+  with c~ it is +3 % (jump +2 to +3 %).
 * Every ``[[interfaces]]`` pair (a, b) with sigma_ab > 0 is a separate colour field: c = 1 on
   phase a, 0 on phase b. Particles of other phases do not take part in that pair: they get no
-  force from it, and as neighbours they are skipped, which in the difference form counts them
-  as having particle i's own colour (no spurious normal where a third phase or empty space
-  borders).
+  force from it, and as neighbours they are skipped (in c~ and in n), which in the difference
+  form counts them as having particle i's own colour (no spurious normal where a third phase or
+  empty space borders).
 * Boundary particles are ignored for the colour field in the same way: a wall reads as the
   colour of the fluid next to it, so it adds no normal and no tension force of its own (no
   contact-angle model: where an interface meets a wall the normals stay parallel to the wall
