@@ -106,6 +106,14 @@ BLOCK_KEYS = {
     "velocity_field": ("choice", "uniform", ("uniform", "taylor_green")),
     "amplitude": ("float", 1.0, None),
     "wavelength": ("float", 1.0, "positive"),
+    # the region inside min/max: the whole box, or the sphere (circle) inscribed in it
+    "shape": ("choice", "box", ("box", "sphere")),
+    # [amplitude, wavelength]: the lower face (axis 1) becomes
+    # min[1] + amplitude sin(2 pi (x - min[0]) / wavelength), x along axis 0
+    "lower_face_wave": ("pair", None, None),
+    # paint: relabel the particles of earlier blocks inside the region instead of adding new
+    # ones (a blob or layer inside a filled tank, on the same lattice)
+    "paint": ("bool", False, None),
 }
 BOUNDARY_KEYS = {
     "box": {"min": ("vector", _REQUIRED, None), "max": ("vector", _REQUIRED, None)},
@@ -190,6 +198,13 @@ class _Validator:
                             and math.isfinite(v) for v in value)):
                 self.fail(where, key, value, f"must be a list of {dim} finite numbers")
             return [float(v) for v in value]
+        if kind == "pair":
+            if (not isinstance(value, list) or len(value) != 2
+                    or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                               and math.isfinite(v) for v in value) or value[1] <= 0):
+                self.fail(where, key, value,
+                          "must be [amplitude, wavelength] with a positive wavelength")
+            return [float(v) for v in value]
         if kind == "names":
             if (not isinstance(value, list) or len(value) != constraint
                     or not all(isinstance(v, str) and v for v in value)):
@@ -263,8 +278,7 @@ class Scene:
         return build_fluid(self)
 
     def fluid_count(self) -> int:
-        return sum(int(np.prod(block_counts(b, self.spacing))) for b in
-                   self.settings["fluid_blocks"])
+        return int(build_fluid(self)["position"].shape[0])
 
 
 def block_counts(block: dict, spacing: float) -> np.ndarray:
@@ -272,23 +286,50 @@ def block_counts(block: dict, spacing: float) -> np.ndarray:
     return np.floor(extent / spacing + 1e-6).astype(np.int64)
 
 
+def block_region(block: dict, x: np.ndarray) -> np.ndarray:
+    """Which of the points ``x`` lie in the block's region (box or inscribed sphere, with an
+    optional wavy lower face)."""
+    lo, hi = np.asarray(block["min"]), np.asarray(block["max"])
+    inside = np.all((x >= lo) & (x <= hi), axis=1)
+    if block["shape"] == "sphere":
+        centre, radii = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        inside &= np.sum(((x - centre) / radii) ** 2, axis=1) <= 1.0
+    if block["lower_face_wave"] is not None:
+        amplitude, wavelength = block["lower_face_wave"]
+        face = lo[1] + amplitude * np.sin(2.0 * math.pi * (x[:, 0] - lo[0]) / wavelength)
+        inside &= x[:, 1] >= face
+    return inside
+
+
 def build_fluid(scene: Scene) -> dict[str, np.ndarray]:
     """Fill every fluid block with a regular lattice at the particle spacing.
 
     Every particle gets the same volume V (the lattice volume, close to spacing^dim), so its mass
     is rho0 V and all phases share one particle volume (buoyancy then follows from the rest
-    densities alone).
+    densities alone). A block with ``paint = true`` adds no particles: it gives the particles
+    already inside its region its material (and velocity, if given).
     """
     s = scene.settings
     d = scene.spacing
     dim = scene.dim
     materials = {m["name"]: (i, m) for i, m in enumerate(s["materials"])}
-    pos, vel, mat = [], [], []
+    position = np.zeros((0, dim))
+    velocity = np.zeros((0, dim))
+    material = np.zeros(0, dtype=np.int32)
     for block in s["fluid_blocks"]:
+        index = materials[block["material"]][0]
+        if block["paint"]:
+            inside = block_region(block, position)
+            material[inside] = index
+            if block["velocity"] is not None:
+                velocity[inside] = block["velocity"]
+            continue
         counts = block_counts(block, d)
         lo = np.asarray(block["min"])
         axes = [lo[k] + (np.arange(counts[k]) + 0.5) * d for k in range(dim)]
         x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+        if block["shape"] != "box" or block["lower_face_wave"] is not None:
+            x = x[block_region(block, x)]
         v = np.zeros_like(x)
         if block["velocity"] is not None:
             v[:] = block["velocity"]
@@ -296,16 +337,14 @@ def build_fluid(scene: Scene) -> dict[str, np.ndarray]:
             u0, k = block["amplitude"], 2.0 * math.pi / block["wavelength"]
             v[:, 0] = -u0 * np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])
             v[:, 1] = u0 * np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])
-        pos.append(x)
-        vel.append(v)
-        mat.append(np.full(x.shape[0], materials[block["material"]][0], dtype=np.int32))
-    position = np.concatenate(pos) if pos else np.zeros((0, dim))
-    material = np.concatenate(mat) if mat else np.zeros(0, dtype=np.int32)
+        position = np.concatenate([position, x])
+        velocity = np.concatenate([velocity, v])
+        material = np.concatenate([material, np.full(x.shape[0], index, dtype=np.int32)])
     rest = np.array([m["density"] for m in s["materials"]])[material]
     nu = np.array([m["viscosity"] for m in s["materials"]])[material]
     return {
         "position": position,
-        "velocity": np.concatenate(vel) if vel else np.zeros((0, dim)),
+        "velocity": velocity,
         "material": material,
         "rest_density": rest,
         "kinematic_viscosity": nu,
@@ -419,7 +458,7 @@ def validate(data: dict, source: str) -> dict:
                 v.fail(where, "max", block["max"], f"must exceed min {block['min']} on every axis")
         out["fluid_blocks"].append(block)
     if sum(int(np.prod(block_counts(b, 2.0 * sim["particle_radius"])))
-           for b in out["fluid_blocks"]) == 0:
+           for b in out["fluid_blocks"] if not b["paint"]) == 0:
         raise SceneError(f"{source}: the scene has no fluid particles: add a [[fluid_blocks]] "
                          "entry at least one particle spacing "
                          f"({2.0 * sim['particle_radius']}) wide on every axis")

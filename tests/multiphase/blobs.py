@@ -23,7 +23,7 @@ def blob_simulation(blob_density: float, formulation: str = "density_contrast") 
         "name": "blob",
         "simulation": {"dimension": 2, "particle_radius": RADIUS},
         "time": {"max_dt": 0.001},
-        "pressure": {"solver": "dfsph", "max_density_error": 0.01, "clamp_negative": False},
+        "pressure": {"solver": "dfsph", "max_density_error": 0.01, "clamp_negative": True},
         "viscosity": {"method": "morris1997", "boundary": "no_slip"},
         "multiphase": {"formulation": formulation},
         "materials": [{"name": "ambient", "density": AMBIENT, "viscosity": NU},
@@ -53,14 +53,13 @@ def faxen_terminal_speed(density_difference: float, ambient: float = AMBIENT) ->
     return density_difference * GRAVITY * BLOB_RADIUS**2 * correction / (4.0 * mu)
 
 
-def blob_velocity(sim: Simulation, t0: float, t1: float) -> tuple[float, float]:
-    """Mean vertical velocity of the blob's centre of mass between t0 and t1 (m/s), and the
-    number of blob particles that left the blob's connected region (none expected)."""
-    def centre(sim):
+def blob_velocity(sim: Simulation, t0: float, t1: float) -> float:
+    """Mean vertical velocity of the blob's centre of mass between t0 and t1 (m/s)."""
+    def centre():
         s = sim.state
-        blob = s.material == 1
-        return float(s.position[blob, 1].mean())
+        return float(s.position[s.material == 1, 1].mean())
+
     sim.run_until(t0)
-    y0 = centre(sim)
+    y0 = centre()
     sim.run_until(t1)
-    return (centre(sim) - y0) / (sim.time - t0), 0.0
+    return (centre() - y0) / (sim.time - t0)

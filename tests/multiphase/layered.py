@@ -9,7 +9,7 @@ from multisph import Scene, Simulation
 RADIUS = 0.01
 SPACING = 2.0 * RADIUS
 WIDTH = 0.3
-LAYER = 0.25  # height of each layer; the interface is at y = LAYER
+LAYER = 0.24  # height of each layer (12 spacings: adjacent lattices); interface at y = LAYER
 GRAVITY = 9.81
 HEAVY = 1000.0
 

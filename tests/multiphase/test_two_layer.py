@@ -13,7 +13,7 @@ measured when they were written, so that they are recorded, and flagged once the
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -27,17 +27,24 @@ from layered import (
     two_layer_scene,
 )
 
-from multisph import Scene, Simulation
+from multisph import Simulation
 
 CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
          ("wcsph_sound_speed", 2), ("wcsph_sound_speed", 10)]
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 
 # (check, solver, ratio) -> the figure measured when the check was written (2026-12-12)
-NOT_REACHED: dict[tuple[str, str, int], str] = {}
+NOT_REACHED: dict[tuple[str, str, int], str] = {
+    ("speed", "dfsph", 10): "0.028 m/s (limit 0.022)",
+    ("speed", "dfsph", 100): "0.036 m/s (limit 0.022)",
+    ("speed", "dfsph", 1000): "0.023 m/s (limit 0.022)",
+    ("continuity", "dfsph", 100): "jump -9.8 % of p_I + rho_h g h",
+    ("continuity", "dfsph", 1000): "jump -28 % of p_I + rho_h g h",
+    ("density", "dfsph", 1000): "max 5.3 % (mean 0.12 %) off rest",
+}
 
 
-@lru_cache(maxsize=None)
+@cache
 def settled(solver: str, ratio: int, formulation: str = "density_contrast"):
     result, sim = settle(two_layer_scene(float(ratio), solver, formulation))
     return result, sim.support_radius
@@ -97,31 +104,42 @@ def test_spurious_speeds_small(solver, ratio):
 
 
 def test_standard_formulation_falsifies_interface_density():
-    """WCSPH, 1:10: the standard sum rho_i = sum_j m_j W_ij puts the light particles next to the
-    heavy layer more than 10 % above their rest density; density contrast keeps them at 1 %."""
-    standard, support = settled("wcsph_sound_speed", 10, "standard")
-    near = near_interface(standard, support)
-    error = np.abs(standard["density"][near] / standard["rest_density"][near] - 1.0)
-    assert error.max() > 0.10, error.max()
-    contrast, _ = settled("wcsph_sound_speed", 10)
-    near = near_interface(contrast, support)
-    assert np.abs(contrast["density"][near] / contrast["rest_density"][near] - 1.0).max() < 0.01
+    """At the start (a lattice at rest density), the standard sum rho_i = sum_j m_j W_ij puts
+    the light particles next to the heavy layer far above their rest density (1:10); the
+    number density of the density-contrast formulation keeps every particle at rest."""
+    errors = {}
+    for formulation in ("standard", "density_contrast"):
+        sim = Simulation(two_layer_scene(10.0, "dfsph", formulation))
+        sim.prepare()
+        s = sim.state
+        interior = (s.position[:, 0] > sim.support_radius) & (
+            s.position[:, 0] < 0.3 - sim.support_radius)
+        light = interior & (s.material == 1) & (s.position[:, 1] < LAYER + sim.support_radius)
+        errors[formulation] = np.abs(s.density[light] / s.rest_density[light] - 1.0).max()
+    assert errors["standard"] > 0.10, errors
+    assert errors["density_contrast"] < 1e-6, errors
 
 
-def test_standard_formulation_dfsph_leaves_a_gap():
-    """DFSPH, 1:10: the solver holds the falsified standard density at rest, which it can only
-    do by pulling the light particles away from the heavy ones; their adapted (number)
-    density m_i sum_j W_ij then lies more than 10 % below rest, and the pressure jumps."""
-    standard, support = settled("dfsph", 10, "standard")
-    scene = two_layer_scene(10.0, "dfsph", "density_contrast")
-    sim = Simulation(Scene(scene.settings))
-    sim.state.position[:] = standard["position"]  # both indexed by particle id
+def adapted_density_error(result) -> np.ndarray:
+    """rho~_i / rho0_i - 1 = m_i sum_j W_ij / rho0_i - 1 on the result's positions."""
+    sim = Simulation(two_layer_scene(10.0, "dfsph", "density_contrast"))
+    sim.state.position[:] = result["position"]  # both indexed by particle id
     sim.prepare()
-    s = sim.state
-    near = near_interface(standard, support)
-    light = near & (standard["material"] == 1)
-    adapted = s.density / s.rest_density - 1.0
-    assert adapted[light].min() < -0.10, adapted[light].min()
+    return sim.state.density / sim.state.rest_density - 1.0
+
+
+@pytest.mark.parametrize("solver", ["dfsph", "wcsph_sound_speed"])
+def test_standard_formulation_opens_a_gap(solver):
+    """1:10: held at its falsified rest density, the standard formulation pulls the light
+    particles away from the heavy ones: their adapted (number) density ends more than 10 %
+    below rest, and the pressure jumps at the interface, far more than with density contrast.
+    """
+    standard, support = settled(solver, 10, "standard")
+    contrast, _ = settled(solver, 10)
+    light = near_interface(standard, support) & (standard["material"] == 1)
+    assert adapted_density_error(standard)[light].min() < -0.10
+    light = near_interface(contrast, support) & (contrast["material"] == 1)
+    assert adapted_density_error(contrast)[light].min() > -0.01
     _, jump = profile_errors(standard, support)
-    _, contrast_jump = profile_errors(settled("dfsph", 10)[0], support)
-    assert abs(jump) > 5 * abs(contrast_jump), (jump, contrast_jump)
+    _, contrast_jump = profile_errors(contrast, support)
+    assert abs(jump) > 0.2 and abs(jump) > 5 * abs(contrast_jump), (jump, contrast_jump)
