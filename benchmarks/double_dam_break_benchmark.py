@@ -18,7 +18,9 @@ import argparse
 import json
 import os
 import platform
+import resource
 import sys
+import time
 from datetime import date, datetime
 from pathlib import Path
 
@@ -29,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from dam_break_benchmark import PEERS, ROOT, ROWS, _child  # noqa: E402
 from splishsplash_runner import run_splishsplash  # noqa: E402
 
+QUIET = 0.1  # a run is "quiet" when other processes used under 10 % of the cores
 SCENE = ROOT / "examples" / "double_dam_break_3d.toml"
 PEER_SCENE = PEERS / "DoubleDamBreakMultiPhase_blocks.json"
 
@@ -38,7 +41,49 @@ EXTRA_ROWS = [
     ("wall s to the end (steps after the first)", "wall_s", "{:.1f}"),
     ("particles outside the box at the end", "outside_container", "{}"),
     ("particles removed", "removed", "{}"),
+    ("other processes' share of the cores %", "others_percent", "{:.0f}"),
 ]
+
+
+def busy_cpu_seconds() -> float:
+    """CPU seconds every process of the machine has used since boot (/proc/stat)."""
+    with open("/proc/stat", encoding="ascii") as fh:
+        fields = [int(x) for x in fh.readline().split()[1:]]
+    # user nice system idle iowait irq softirq steal ...: all but idle and iowait
+    return (sum(fields[:8]) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
+
+
+def own_cpu_seconds() -> float:
+    """CPU seconds of this process and its finished children."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+class OtherLoad:
+    """Share of the machine's cores that other processes used between start() and stop()."""
+
+    def start(self) -> OtherLoad:
+        self.wall, self.busy, self.own = time.perf_counter(), busy_cpu_seconds(), own_cpu_seconds()
+        return self
+
+    def stop(self) -> float:
+        wall = time.perf_counter() - self.wall
+        others = (busy_cpu_seconds() - self.busy) - (own_cpu_seconds() - self.own)
+        return max(0.0, others) / (wall * (os.cpu_count() or 1))
+
+
+def wait_for_quiet(max_wait_s: float, threshold: float = 0.1, window_s: float = 3.0) -> float:
+    """Wait (at most ``max_wait_s``) until other processes use below ``threshold`` of the
+    cores over ``window_s``; returns the seconds waited. The machine is shared: this keeps a
+    run from starting in the middle of someone else's burst (it can still be hit by one)."""
+    start = time.perf_counter()
+    while time.perf_counter() - start < max_wait_s:
+        probe = OtherLoad().start()
+        time.sleep(window_s)
+        if probe.stop() < threshold:
+            break
+    return time.perf_counter() - start
 
 
 def _peer(stop_at: float, max_steps: int | None) -> dict:
@@ -75,11 +120,16 @@ def _derived(r: dict) -> dict:
     return r
 
 
-def _timed(run, *args) -> dict:
+def _timed(wait_s: float, run, *args) -> dict:
+    waited = wait_for_quiet(wait_s) if wait_s > 0 else 0.0
     before = os.getloadavg()
     start = datetime.now().isoformat(timespec="seconds")
+    others = OtherLoad().start()
     r = _derived(run(*args))
+    r["others_cpu_share"] = others.stop()
+    r["others_percent"] = 100.0 * r["others_cpu_share"]
     r["started"] = start
+    r["waited_for_quiet_s"] = waited
     r["load_before"] = before
     r["load_after"] = os.getloadavg()
     return r
@@ -124,12 +174,17 @@ def main() -> None:
                         help="alternate the two simulators this many times (the machine is "
                              "shared: each round gives a ratio, the median is reported)")
     parser.add_argument("--skip-splash", action="store_true")
+    parser.add_argument("--wait-quiet", type=float, default=0.0, metavar="SECONDS",
+                        help="before each run wait up to this long for other processes to "
+                             "use under 10 %% of the cores")
     parser.add_argument("--output", type=Path,
                         default=ROOT / "benchmarks" / "results" / "double_dam_break.json")
     args = parser.parse_args()
-    runners = [("multisph", lambda: _timed(_child, SCENE, args.stop_at, args.max_steps))]
+    wait = args.wait_quiet
+    runners = [("multisph", lambda: _timed(wait, _child, SCENE, args.stop_at, args.max_steps))]
     if not args.skip_splash:
-        runners.append(("SPlisHSPlasH", lambda: _timed(_peer, args.stop_at, args.max_steps)))
+        runners.append(("SPlisHSPlasH",
+                        lambda: _timed(wait, _peer, args.stop_at, args.max_steps)))
     load_start = os.getloadavg()
     rounds = []
     for i in range(args.repeat):
@@ -138,7 +193,8 @@ def main() -> None:
         rounds.append([pair[name] for name, _ in runners])
         print(f"round {i + 1}: " + ", ".join(
             f"{r['simulator']} {r['ms_per_step']:.1f} ms/step ({r['steps']} steps, load "
-            f"{r['load_before'][0]:.2f} -> {r['load_after'][0]:.2f})"
+            f"{r['load_before'][0]:.2f} -> {r['load_after'][0]:.2f}, other processes used "
+            f"{100 * r['others_cpu_share']:.0f} % of the cores)"
             for r in rounds[-1]), flush=True)
     load_end = os.getloadavg()
     ratios = [p[0]["particle_steps_per_s"] / p[1]["particle_steps_per_s"]
@@ -148,21 +204,39 @@ def main() -> None:
           f"{date.today()}, {platform.node()}, {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores; load average (1 min) {load_start[0]:.2f} at the start, "
           f"{load_end[0]:.2f} at the end")
-    print(f"\n## Median over {len(rounds)} round(s) of every figure")
-    _print_table(_median_table(rounds))
+    quiet_rounds = [p for p in rounds if max(r["others_cpu_share"] for r in p) < QUIET]
+    table_rounds = quiet_rounds or rounds
+    which = "quiet " if quiet_rounds else ""
+    print(f"\n## Median over the {len(table_rounds)} {which}round(s) of every figure (of "
+          f"{len(rounds)}; quiet: other processes used under {100 * QUIET:.0f} % of the cores "
+          "during both runs of the round)")
+    _print_table(_median_table(table_rounds))
+    quiet_ratios = []
     if ratios:
         median_round = rounds[int(np.argsort(ratios)[len(ratios) // 2])]
-        print("\n## The round with the median ratio")
+        print("\n## The round with the median ratio (of all rounds)")
         _print_table(median_round)
         print("\nratio multisph / SPlisHSPlasH fluid particle-steps per second, per round: "
               + ", ".join(f"{r:.3f}" for r in ratios)
               + f"; median {float(np.median(ratios)):.3f}")
+        quiet_ratios = [ratio for ratio, p in zip(ratios, rounds, strict=True)
+                        if max(r["others_cpu_share"] for r in p) < QUIET]
+        print(f"quiet rounds: {len(quiet_ratios)}"
+              + (f", their ratios {', '.join(f'{r:.3f}' for r in quiet_ratios)}, median "
+                 f"{float(np.median(quiet_ratios)):.3f}" if quiet_ratios else ""))
+        to_end = [p[1]["wall_s"] / p[0]["wall_s"] for p in table_rounds if len(p) == 2]
+        print(f"wall time to the end, SPlisHSPlasH / multisph ({which}rounds; multisph takes "
+              "its own number of steps): " + ", ".join(f"{r:.3f}" for r in to_end)
+              + f"; median {float(np.median(to_end)):.3f}")
     args.output.parent.mkdir(exist_ok=True)
     args.output.write_text(json.dumps({
         "scene": str(SCENE.relative_to(ROOT)), "peer_scene": str(PEER_SCENE),
         "stop_at": args.stop_at, "max_steps": args.max_steps, "date": str(date.today()),
         "cpu_count": os.cpu_count(), "load_start": load_start, "load_end": load_end,
-        "ratios": ratios, "median_ratio": float(np.median(ratios)) if ratios else None,
+        "quiet_share": QUIET, "ratios": ratios,
+        "median_ratio": float(np.median(ratios)) if ratios else None,
+        "quiet_ratios": quiet_ratios,
+        "median_quiet_ratio": float(np.median(quiet_ratios)) if quiet_ratios else None,
         "rounds": rounds}, indent=1, default=str))
     print(f"\nwritten: {args.output}")
 
