@@ -33,6 +33,7 @@ import gc
 import json
 import os
 import platform
+import sys
 import time
 import tomllib
 from datetime import date
@@ -41,6 +42,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from double_dam_break_benchmark import QUIET, OtherLoad, wait_for_quiet  # noqa: E402
+
 TARGET_PERCENT = 5.0
 VARIANTS = ("single", "two_phase", "standard")
 
@@ -78,7 +83,7 @@ def scene_dicts(radius: float, second_density: float) -> dict[str, dict]:
     return {"single": single, "two_phase": two, "standard": standard}
 
 
-def run_variant(scene_dict: dict, steps: int) -> dict:
+def run_variant(scene_dict: dict, steps: int, wait_s: float = 0.0) -> dict:
     """One fresh run: a warm-up step, then ``steps`` timed steps."""
     from multisph import Scene, Simulation
 
@@ -87,7 +92,9 @@ def run_variant(scene_dict: dict, steps: int) -> dict:
     sim.step()  # first step: one-off costs (first neighbour lists, page faults), not counted
     for key in sim.timings:
         sim.timings[key] = 0.0
+    waited = wait_for_quiet(wait_s) if wait_s > 0 else 0.0
     load_before = os.getloadavg()
+    others = OtherLoad().start()
     pressure_it = divergence_it = 0
     step_ms = []
     for _ in range(steps):
@@ -96,6 +103,7 @@ def run_variant(scene_dict: dict, steps: int) -> dict:
         step_ms.append(1e3 * (time.perf_counter() - start))
         pressure_it += info["pressure_iterations"]
         divergence_it += info["divergence_iterations"]
+    others_share = others.stop()
     seconds = sum(step_ms) / 1e3
     t = sim.timings
     materials = np.bincount(sim.state.material, minlength=len(scene_dict["materials"]))
@@ -116,6 +124,8 @@ def run_variant(scene_dict: dict, steps: int) -> dict:
         "pressure_ms_per_iteration": 1e3 * t["pressure"] / max(pressure_it, 1),
         "divergence_ms_per_iteration": 1e3 * t["divergence"] / max(divergence_it, 1),
         "removed": sim.removed_count,
+        "others_cpu_share": others_share,
+        "waited_for_quiet_s": waited,
         "load_before": load_before,
         "load_after": os.getloadavg(),
     }
@@ -152,6 +162,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--second-density", type=float, default=500.0)
+    parser.add_argument("--wait-quiet", type=float, default=0.0, metavar="SECONDS",
+                        help="before each run wait up to this long for other processes to "
+                             "use under 10 %% of the cores")
     parser.add_argument("--output", type=Path, default=None)
     args = parser.parse_args()
     scenes = scene_dicts(args.radius, args.second_density)
@@ -166,23 +179,31 @@ def main() -> None:
     for i in range(args.rounds):
         order = VARIANTS[i % 3:] + VARIANTS[:i % 3]  # rotate who runs first
         for name in order:
-            r = run_variant(scenes[name], args.steps)
+            r = run_variant(scenes[name], args.steps, args.wait_quiet)
             runs[name].append(r)
             print(f"round {i + 1} {name:9s}: {r['ms_per_step']:6.1f} ms/step, "
                   f"{r['pressure_ms_per_iteration']:.2f} ms/pressure iteration "
                   f"({r['mean_pressure_iterations']:.2f} it/step), t = "
                   f"{r['simulated_time']:.3f} s, load {r['load_before'][0]:.2f} -> "
-                  f"{r['load_after'][0]:.2f}", flush=True)
+                  f"{r['load_after'][0]:.2f}, other processes used "
+                  f"{100 * r['others_cpu_share']:.0f} % of the cores", flush=True)
     load_end = os.getloadavg()
     print(f"\nload average (1 min) at the end {load_end[0]:.2f}\n")
-    print(f"## Median over {args.rounds} rounds")
+    quiet = [i for i in range(args.rounds)
+             if max(runs[n][i]["others_cpu_share"] for n in VARIANTS) < QUIET]
+    used = quiet or list(range(args.rounds))
+    which = f"the {len(used)} quiet rounds" if quiet else f"all {len(used)} rounds (none quiet)"
+    print(f"## Median over {which} (quiet: other processes used under {100 * QUIET:.0f} % of "
+          "the cores during all three runs of the round)")
     print("| figure | " + " | ".join(VARIANTS) + " |")
     print("|---|" + "---|" * len(VARIANTS))
     for label, key, fmt in ROWS:
-        cells = [fmt.format(float(np.median([r[key] for r in runs[n]]))) for n in VARIANTS]
+        cells = [fmt.format(float(np.median([runs[n][i][key] for i in used])))
+                 for n in VARIANTS]
         print(f"| {label} | " + " | ".join(cells) + " |")
-    overheads: dict[str, dict] = {}
-    print("\n## Overhead of two_phase (density contrast), median of the per-round ratios")
+    overheads: dict[str, dict] = {"rounds_used": used}
+    print(f"\n## Overhead of two_phase (density contrast), median of the per-round ratios over "
+          f"{which}; per round: every round")
     print("| figure | vs single (density contrast) | vs standard (single phase) | per round (%) |")
     print("|---|---|---|---|")
     for label, key in OVERHEADS:
@@ -190,7 +211,7 @@ def main() -> None:
         for base in ("single", "standard"):
             per[base] = [100.0 * (b[key] / a[key] - 1.0)
                          for a, b in zip(runs[base], runs["two_phase"], strict=True)]
-        med = {base: float(np.median(v)) for base, v in per.items()}
+        med = {base: float(np.median([v[i] for i in used])) for base, v in per.items()}
         overheads[key] = {"per_round_percent": per, "median_percent": med}
         rounds = "; ".join(f"{b}: " + ", ".join(f"{x:+.1f}" for x in per[b]) for b in per)
         print(f"| {label} | {med['single']:+.1f} % | {med['standard']:+.1f} % | {rounds} |")
