@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from multisph.io._atomic import atomic_open, atomic_path
-from multisph.io.picture import CATEGORY_COLORS, picture_figure
+from multisph.io.picture import category_color, picture_figure
 from multisph.results import Frame, ResultsError, RunFrames, field_values, load_run
 
 __all__ = ["RenderError", "RenderResult", "frame_image", "probe_pyvista", "render_run", "save_png"]
@@ -34,7 +34,13 @@ CATEGORICAL_FIELDS = ("material",)
 MIXED_FIELDS = ("volume_fraction",)
 
 
-def mixed_colors(fractions: np.ndarray) -> np.ndarray:
+def material_palette(run: RunFrames) -> list | None:
+    """The materials' ``color`` entries of the run's scene (None where not given)."""
+    materials = (run.settings or {}).get("materials") or []
+    return [m.get("color") for m in materials] or None
+
+
+def mixed_colors(fractions: np.ndarray, palette=None) -> np.ndarray:
     """RGB of each particle: the material colours weighted by its (normalised) fractions."""
     from matplotlib.colors import to_rgb
 
@@ -42,10 +48,10 @@ def mixed_colors(fractions: np.ndarray) -> np.ndarray:
     if fractions.ndim == 1:
         fractions = fractions[:, None]
     k = fractions.shape[1]
-    palette = np.array([to_rgb(CATEGORY_COLORS[i % len(CATEGORY_COLORS)]) for i in range(k)])
+    rgb = np.array([to_rgb(category_color(i, palette)) for i in range(k)])
     total = fractions.sum(axis=1, keepdims=True)
     weights = np.where(total > 0, fractions / np.where(total > 0, total, 1.0), 1.0 / k)
-    return weights @ palette
+    return weights @ rgb
 BACKENDS = ("auto", "matplotlib", "pyvista")
 WINDOW = (800, 600)  # pixels, both backends
 _PNG_NAME = re.compile(r"^frame_\d+\.png$")
@@ -197,14 +203,15 @@ class _MatplotlibFrames:
         fig = picture_figure(points, values, field_name=self.field_name,
                              title=_title(self.run, time), boundary_points=self.run.boundary,
                              bounds=self.bounds, value_range=self.value_range,
-                             categories=self.categories, colors=colors)
+                             categories=self.categories, colors=colors,
+                             palette=material_palette(self.run))
         if meshes:
-            _draw_meshes_xy(fig.axes[0], meshes)
+            _draw_meshes_xy(fig.axes[0], meshes, material_palette(self.run))
         fig.canvas.draw()
         return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
 
-def _draw_meshes_xy(ax, meshes) -> None:
+def _draw_meshes_xy(ax, meshes, palette=None) -> None:
     """Shaded x-y projection of triangle meshes, far triangles first (painter's order)."""
     from matplotlib.collections import PolyCollection
     from matplotlib.colors import to_rgb
@@ -218,7 +225,7 @@ def _draw_meshes_xy(ax, meshes) -> None:
         normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-30)
         shade = 0.35 + 0.65 * np.clip(normal @ light, 0.0, 1.0)
-        base = np.array(to_rgb(CATEGORY_COLORS[code % len(CATEGORY_COLORS)]))
+        base = np.array(to_rgb(category_color(code, palette)))
         colours = np.clip(base[None, :] * shade[:, None], 0.0, 1.0)
         order = np.argsort(tri[:, :, 2].mean(axis=1), kind="stable")
         ax.add_collection(PolyCollection(tri[order][:, :, :2], facecolors=colours[order],
@@ -253,11 +260,12 @@ class _PyvistaFrames:
         plotter = pv.Plotter(off_screen=True, window_size=list(WINDOW))
         try:
             plotter.set_background("white")
+            palette = material_palette(self.run)
             bar = {"title": self.field_name, "color": "black", "vertical": True,
                    "position_x": 0.86, "position_y": 0.15, "height": 0.7, "width": 0.06}
             if self.categories is not None:
                 k = len(self.categories)
-                style = {"cmap": [CATEGORY_COLORS[i % len(CATEGORY_COLORS)] for i in range(k)],
+                style = {"cmap": [category_color(i, palette) for i in range(k)],
                          "clim": (-0.5, k - 0.5), "n_colors": k,
                          "annotations": {float(i): c for i, c in enumerate(self.categories)}}
                 bar["n_labels"] = 0
@@ -273,7 +281,7 @@ class _PyvistaFrames:
                     if not len(faces):
                         continue
                     cells = np.hstack([np.full((len(faces), 1), 3), faces]).ravel()
-                    colour = CATEGORY_COLORS[code % len(CATEGORY_COLORS)]
+                    colour = category_color(code, palette)
                     plotter.add_mesh(pv.PolyData(np.asarray(verts, np.float64), cells),
                                      color=colour, smooth_shading=True, specular=0.4)
             elif points.shape[0] and colors is not None:
@@ -282,7 +290,7 @@ class _PyvistaFrames:
                 plotter.add_mesh(cloud, scalars="rgb", rgb=True, render_points_as_spheres=True,
                                  point_size=self.point_size)
                 if self.categories:
-                    plotter.add_legend([[c, CATEGORY_COLORS[i % len(CATEGORY_COLORS)]]
+                    plotter.add_legend([[c, category_color(i, palette)]
                                         for i, c in enumerate(self.categories)],
                                        bcolor="white", face="circle")
             elif points.shape[0]:
@@ -342,7 +350,7 @@ def frame_image(run: RunFrames, frame: Frame, field_name: str, *, backend: str =
         categories = _categories(run, int(values.max()) if values.size else 0)
     colors = None
     if field_name in MIXED_FIELDS:
-        colors = mixed_colors(fields[field_name])
+        colors = mixed_colors(fields[field_name], material_palette(run))
         categories = _categories(run, colors_count(fields[field_name]) - 1)
     vr, bounds = _scan(run, [frame], field_name)
     cls = _PyvistaFrames if backend == "pyvista" else _MatplotlibFrames
@@ -439,7 +447,8 @@ def render_run(run_dir: str | Path, field_name: str | None = None, out: str | Pa
                 points, fields = run.read(frame)
                 values = field_values(fields, field_name, str(frame.path))
                 meshes = _surface_meshes(run, points, fields) if surface else None
-                colors = mixed_colors(fields[field_name]) if field_name in MIXED_FIELDS else None
+                colors = (mixed_colors(fields[field_name], material_palette(run))
+                          if field_name in MIXED_FIELDS else None)
                 rgb = _even_rgb(painter.image(points, values, frame.time, meshes, colors))
                 png = frames_dir / f"frame_{frame.index:05d}.png"
                 save_png(png, rgb)

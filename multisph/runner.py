@@ -394,10 +394,14 @@ class _Run:
     def write_final_picture(self) -> None:
         sim = self.sim
         values = sim.point_fields()[self.picture_field]
+        materials = self.scene.settings["materials"]
+        categorical = self.picture_field == "material"
         write_picture(self.picture_path, sim.state.position, values,
                       field_name=self.picture_field,
                       title=f"{self.scene.name}   t = {sim.time:.4g} s",
-                      boundary_points=sim.boundary.position)
+                      boundary_points=sim.boundary.position,
+                      categories=[m["name"] for m in materials] if categorical else None,
+                      palette=[m["color"] for m in materials])
 
     # ------------------------------------------------------------------ report
     def last_good(self) -> str:

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from ._atomic import atomic_open
 
-__all__ = ["CATEGORY_COLORS", "picture_figure", "write_picture"]
+__all__ = ["CATEGORY_COLORS", "category_color", "picture_figure", "write_picture"]
 
 _FIG_SIZE = (8.0, 6.0)  # inches
 _DPI = 100
@@ -21,6 +21,16 @@ _AXES_FRACTION = 0.75  # rough share of the figure width/height taken by the axe
 #: Colours of categorical fields (materials), cycled: matplotlib's "tab10".
 CATEGORY_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
                    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+
+
+def category_color(index: int, palette=None) -> str:
+    """The colour of category (material) ``index``: the scene's material ``color`` where given
+    (``palette``: the materials' list of [r, g, b] or None entries), else a categorical one."""
+    from matplotlib.colors import to_hex
+
+    if palette is not None and index < len(palette) and palette[index] is not None:
+        return to_hex(palette[index])
+    return CATEGORY_COLORS[index % len(CATEGORY_COLORS)]
 
 
 def _as_points(name: str, pts: np.ndarray) -> np.ndarray:
@@ -64,6 +74,7 @@ def write_picture(
     value_range: tuple[float, float] | None = None,
     categories: Sequence[str] | None = None,
     cmap: str = "viridis",
+    palette: Sequence | None = None,
 ) -> None:
     """Render fluid particles coloured by ``values`` (with a colour bar) to a PNG file.
 
@@ -71,12 +82,14 @@ def write_picture(
     x-y projection with the highest-z particles on top.  ``bounds`` = ``(lo, hi)`` fixes
     the plotted x-y range; otherwise it is fitted to the data.  ``value_range`` fixes the
     colour scale (otherwise the data's range).  With ``categories`` the values are integer
-    codes 0..k-1 drawn in distinct colours, and the colour bar names them.  The file is
+    codes 0..k-1 drawn in distinct colours (``palette``: the materials' own colours, see
+    :func:`category_color`), and the colour bar names them.  The file is
     written atomically and pyplot's global state is never touched.
     """
     fig = picture_figure(points, values, field_name=field_name, title=title,
                          boundary_points=boundary_points, bounds=bounds,
-                         value_range=value_range, categories=categories, cmap=cmap)
+                         value_range=value_range, categories=categories, cmap=cmap,
+                         palette=palette)
     with atomic_open(path) as fh:
         fig.savefig(fh, format="png", dpi=_DPI)
 
@@ -93,6 +106,7 @@ def picture_figure(
     categories: Sequence[str] | None = None,
     cmap: str = "viridis",
     colors: np.ndarray | None = None,
+    palette: Sequence | None = None,
 ) -> Figure:
     """The matplotlib figure (800 x 600 pixels, with an Agg canvas) of :func:`write_picture`.
 
@@ -157,7 +171,7 @@ def picture_figure(
     norm: Normalize = Normalize(vmin=vmin, vmax=vmax)
     if categories is not None:
         k = max(len(categories), 1)
-        colormap = ListedColormap([CATEGORY_COLORS[i % len(CATEGORY_COLORS)] for i in range(k)])
+        colormap = ListedColormap([category_color(i, palette) for i in range(k)])
         norm = BoundaryNorm(np.arange(k + 1) - 0.5, k)
 
     fig = Figure(figsize=_FIG_SIZE, dpi=_DPI)
@@ -168,7 +182,7 @@ def picture_figure(
     if colors is not None:
         ax.scatter(pts[:, 0], pts[:, 1], s=size, c=colors, marker="o", linewidths=0)
         for i, name in enumerate(categories or []):
-            ax.scatter([], [], s=40, c=[CATEGORY_COLORS[i % len(CATEGORY_COLORS)]], label=name)
+            ax.scatter([], [], s=40, c=[category_color(i, palette)], label=name)
         if categories:
             ax.legend(title=field_name, loc="upper right", fontsize="small")
         sc = None
