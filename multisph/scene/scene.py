@@ -88,7 +88,8 @@ MATERIAL_KEYS = {
     "name": ("str", _REQUIRED, None),
     "density": ("float", _REQUIRED, "positive"),
     "viscosity": ("float", 0.0, "non-negative"),
-    # tension against empty space (N/m), used by [surface_tension] method
+    # tension against empty space, used by [surface_tension] method: for akinci2013 this is
+    # the paper's gamma (not calibrated in N/m; its effect depends on the resolution)
     "surface_tension": ("float", 0.0, "non-negative"),
     "color": ("color", None, None),  # [r, g, b] in 0..1 for pictures
 }
