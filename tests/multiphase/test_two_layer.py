@@ -30,7 +30,8 @@ from layered import (
 from multisph import Simulation
 
 CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
-         ("wcsph_sound_speed", 2), ("wcsph_sound_speed", 10)]
+         ("wcsph_sound_speed", 2), ("wcsph_sound_speed", 10), ("wcsph_sound_speed", 100),
+         ("wcsph_sound_speed", 1000)]
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 
 # Targets not reached, with the figures measured in two runs (2026-12-12). The runs are not
@@ -48,6 +49,11 @@ NOT_REACHED: dict[tuple[str, str, int], tuple[str, bool]] = {
     ("speed", "dfsph", 100): ("0.032-0.036 m/s (limit 0.022)", True),
     ("speed", "dfsph", 1000): ("0.020-0.023 m/s (limit 0.022)", False),
     ("speed", "wcsph_sound_speed", 2): ("0.0200-0.0215 m/s (limit 0.022)", False),
+    ("continuity", "wcsph_sound_speed", 100): ("jump -23 %", True),
+    ("density", "wcsph_sound_speed", 100): ("max 1.33 % (mean 0.10 %)", False),
+    ("speed", "wcsph_sound_speed", 100): ("0.076 m/s (limit 0.022)", True),
+    **{(check, "wcsph_sound_speed", 1000): ("blows up at t = 0.026 s (125 m/s)", True)
+       for check in ("profile", "continuity", "flat", "density", "speed")},
 }
 
 
