@@ -23,7 +23,10 @@ chunk records the share of the cores other processes used meanwhile (/proc/stat)
 "quiet" when that share stays under 10 % in all three of its runs. Per chunk and per run: wall
 ms per step, the phase times of Simulation.timings, and the time per solver iteration
 (pressure-solve time / pressure iterations): the two-phase flow differs, so its iteration counts
-may, and the per-iteration figure compares the work of equal iterations. The overheads
+may, and the per-iteration figure compares the work of equal iterations. A solve of n
+iterations makes n + 1 passes (the warm start and the final error check add one), so the time
+per pass, solve time / (n + 1), is given too: with fewer iterations the fixed pass weighs more
+per iteration. The overheads
 two_phase / single (and two_phase / standard) are given as the median of the per-chunk ratios
 over the quiet chunks (the headline figure, against the target of 5 %), the ratio of the sums
 over those chunks, and the median of the per-round ratios of the whole runs. The figures go to
@@ -162,6 +165,10 @@ def figures(chunks: list[dict]) -> dict:
         "mean_divergence_iterations": divergence_it / steps,
         "pressure_ms_per_iteration": 1e3 * t["pressure"] / max(pressure_it, 1),
         "divergence_ms_per_iteration": 1e3 * t["divergence"] / max(divergence_it, 1),
+        # a solve of n iterations makes n + 1 passes of each of its two kernels (the last
+        # error check and the warm start are the extra one): the work per pass
+        "pressure_ms_per_pass": 1e3 * t["pressure"] / (pressure_it + steps),
+        "divergence_ms_per_pass": 1e3 * t["divergence"] / (divergence_it + steps),
         "others_cpu_share": float(np.mean([c["others_cpu_share"] for c in chunks])),
     }
 
@@ -179,11 +186,15 @@ ROWS = [
     ("mean divergence iterations", "mean_divergence_iterations", "{:.2f}"),
     ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
     ("divergence ms / iteration", "divergence_ms_per_iteration", "{:.2f}"),
+    ("pressure ms / pass (n + 1 per solve)", "pressure_ms_per_pass", "{:.2f}"),
+    ("divergence ms / pass (n + 1 per solve)", "divergence_ms_per_pass", "{:.2f}"),
 ]
 OVERHEADS = [
     ("per step", "ms_per_step"),
     ("per pressure iteration", "pressure_ms_per_iteration"),
     ("per divergence iteration", "divergence_ms_per_iteration"),
+    ("per pressure pass (n + 1 per solve)", "pressure_ms_per_pass"),
+    ("per divergence pass (n + 1 per solve)", "divergence_ms_per_pass"),
     ("neighbour search per step", "neighbor_ms"),
 ]
 
