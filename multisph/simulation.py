@@ -59,6 +59,7 @@ class Simulation:
         self.min_dt, self.max_dt, self.fixed_dt = t["min_dt"], t["max_dt"], t["dt"]
         self.end_time = sim["end_time"]
 
+        self.particle_volume = scene.particle_volume  # V of every fluid particle (m = rho0 V)
         fluid = scene.fluid_particles()
         self.state = ParticleState.create(
             fluid["position"], fluid["velocity"], fluid["mass"], fluid["rest_density"],
@@ -79,7 +80,7 @@ class Simulation:
         self.wrap_lower = self.grid.lower.astype(self.dtype)
 
         self.boundary = build_boundary(samples, s["boundary_handling"]["method"], self.grid,
-                                       self.kernel_kind, scene.particle_volume, self.dtype)
+                                       self.kernel_kind, self.particle_volume, self.dtype)
         _, self._b_cell_start, self._b_order = build_cells(self.boundary.position, self.grid)
 
         self.formulation = FORMULATIONS[s["multiphase"]["formulation"]](s["multiphase"])

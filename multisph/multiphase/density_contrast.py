@@ -35,7 +35,7 @@ class DensityContrast(Formulation):
 
     def neighbor_weights(self, sim) -> np.ndarray:
         weight = sim.scratch("formulation_volume", sim.state.density)
-        weight[:] = sim.scene.particle_volume
+        weight[:] = sim.particle_volume
         return weight
 
     def update(self, sim) -> SolverFields:
