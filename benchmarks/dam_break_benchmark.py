@@ -101,10 +101,16 @@ def _peer(radius: str, stop_at: float, max_steps: int | None) -> dict:
     from splishsplash_runner import run_splishsplash
 
     peer = run_splishsplash(PEERS / f"DamBreakModel_DFSPH_r{radius}.json", stop_at, max_steps)
+    return peer_figures(peer)
+
+
+def peer_figures(peer: dict) -> dict:
+    """SPlisHSPlasH's figures (from splishsplash_runner) under the names of run_multisph."""
     return {
         "simulator": "SPlisHSPlasH",
         "fluid_particles": peer.get("fluid_particles"),
         "steps": peer.get("steps"),
+        "simulated_time": peer.get("sim_time_s"),
         "ms_per_step": peer.get("ms_per_step"),
         "particle_steps_per_s": peer.get("fluid_particle_steps_per_s"),
         "neighbor_ms": peer.get("neighbour_search_ms"),

@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from dam_break_benchmark import PEERS, ROOT, ROWS, _child  # noqa: E402
+from dam_break_benchmark import PEERS, ROOT, ROWS, _child, peer_figures  # noqa: E402
 from splishsplash_runner import run_splishsplash  # noqa: E402
 
 QUIET = 0.1  # a run is "quiet" when other processes used under 10 % of the cores
@@ -88,23 +88,7 @@ def wait_for_quiet(max_wait_s: float, threshold: float = 0.1, window_s: float = 
 
 def _peer(stop_at: float, max_steps: int | None) -> dict:
     """SPlisHSPlasH's figures under the names of dam_break_benchmark.run_multisph."""
-    peer = run_splishsplash(PEER_SCENE, stop_at, max_steps)
-    return {
-        "simulator": "SPlisHSPlasH",
-        "fluid_particles": peer.get("fluid_particles"),
-        "steps": peer.get("steps"),
-        "simulated_time": peer.get("sim_time_s"),
-        "ms_per_step": peer.get("ms_per_step"),
-        "particle_steps_per_s": peer.get("fluid_particle_steps_per_s"),
-        "neighbor_ms": peer.get("neighbour_search_ms"),
-        "pressure_ms": peer.get("pressure_solve_ms"),
-        "divergence_ms": peer.get("divergence_solve_ms"),
-        "rest_ms": peer.get("rest_ms"),
-        "mean_pressure_iterations": peer.get("pressure_iterations_mean"),
-        "mean_divergence_iterations": peer.get("divergence_iterations_mean"),
-        "peak_rss_mib": peer.get("peak_rss_mib"),
-        "raw": peer,
-    }
+    return peer_figures(run_splishsplash(PEER_SCENE, stop_at, max_steps))
 
 
 def _derived(r: dict) -> dict:
