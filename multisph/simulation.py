@@ -157,6 +157,11 @@ class Simulation:
         self.fields = self.formulation.update(self)
         return self.fields
 
+    def state_changed(self) -> None:
+        """Call after editing ``state`` arrays by hand (positions, materials, masses...): the
+        next step recomputes neighbours, densities and solver factors first."""
+        self._prepared = False
+
     def prepare(self) -> None:
         """Neighbours and position-dependent quantities for the current positions."""
         self.update_neighbors()

@@ -46,7 +46,7 @@ def relabel(sim: Simulation, inside: np.ndarray, material: int = 0) -> None:
     s.density[inside] = m["density"]
     s.mass[inside] = m["density"] * sim.scene.particle_volume
     s.kinematic_viscosity[inside] = m["viscosity"]
-    sim._prepared = False
+    sim.state_changed()
 
 
 def distance_from(sim: Simulation, centre=CENTRE) -> np.ndarray:
