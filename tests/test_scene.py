@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from multisph import Scene, SceneError
@@ -28,3 +29,61 @@ def test_lattice_wall_must_fit_the_spacing():
     message = str(error.value)
     assert message.startswith("tank.toml: [[boundaries]] #1 max = [0.4, 0.5]")
     assert "whole number of particle spacings" in message and "12.5" in message
+
+
+MULTIPHASE_BASE = {
+    "simulation": {"dimension": 2, "particle_radius": 0.02},
+    "materials": [{"name": "water", "density": 1000.0}, {"name": "oil", "density": 900.0}],
+    "fluid_blocks": [{"material": "water", "min": [0, 0], "max": [0.4, 0.2]}],
+}
+
+
+@pytest.mark.parametrize(("change", "expected"), [
+    ({"multiphase": {"formulation": "contrast"}},
+     "[multiphase] formulation = 'contrast': allowed values are 'density_contrast', 'standard'"),
+    ({"interfaces": [{"materials": ["water", "air"], "tension": 0.03}]},
+     "[[interfaces]] #1 materials = ['water', 'air']: allowed material names are 'water', 'oil'"),
+    ({"interfaces": [{"materials": ["water", "water"], "tension": 0.03}]},
+     "[[interfaces]] #1 materials = ['water', 'water']: must name two different materials"),
+    ({"interfaces": [{"materials": ["water", "oil"], "tension": 0.03},
+                     {"materials": ["oil", "water"], "tension": 0.02}]},
+     "[[interfaces]] #2 materials = ['oil', 'water']: this pair already has"),
+    ({"interfaces": [{"materials": ["water", "oil"], "tension": -1.0}]},
+     "[[interfaces]] #1 tension = -1.0: must be 0 or greater"),
+    ({"interfacial_tension": {"method": "csf"}},
+     "[interfacial_tension] method = 'csf': allowed values are 'none', 'morris2000'"),
+    ({"materials": [{"name": "water", "density": 1000.0, "color": [1.0, 0.5]}]},
+     "[[materials]] #1 color = [1.0, 0.5]: must be a list of 3 numbers in [0, 1]"),
+    ({"fluid_blocks": [{"material": "water", "min": [0, 0], "max": [0.4, 0.2],
+                        "lower_face_wave": [0.1, 0.0]}]},
+     "[[fluid_blocks]] #1 lower_face_wave = [0.1, 0.0]: must be [amplitude, wavelength] with a "
+     "positive wavelength"),
+    ({"pressure": {"solver": "wcsph", "stiffness": 1e5, "sound_speed": 40.0}},
+     "[pressure] sound_speed = 40.0: give either stiffness"),
+])
+def test_multiphase_scene_errors_name_key_value_and_allowed(change, expected):
+    data = {**MULTIPHASE_BASE, **change}
+    with pytest.raises(SceneError) as error:
+        Scene.from_dict(data, source="mix.toml")
+    assert str(error.value).startswith("mix.toml: " + expected), str(error.value)
+
+
+def test_paint_and_shapes_build_on_one_lattice():
+    """A painted sphere relabels particles of the tank (no new ones); a wavy lower face cuts a
+    block along y = min_y + a sin(2 pi x / wavelength)."""
+    data = {**MULTIPHASE_BASE, "fluid_blocks": [
+        {"material": "water", "min": [0, 0], "max": [0.4, 0.4]},
+        {"material": "oil", "min": [0.1, 0.1], "max": [0.3, 0.3], "shape": "sphere",
+         "paint": True},
+    ]}
+    fluid = Scene.from_dict(data).fluid_particles()
+    assert fluid["position"].shape[0] == 100  # 10 x 10: the sphere added none
+    oil = fluid["material"] == 1
+    r = ((fluid["position"] - 0.2) ** 2).sum(axis=1) ** 0.5
+    assert oil.sum() > 0 and r[oil].max() <= 0.1 and r[~oil].min() > 0.09
+    assert (fluid["mass"][oil] == 900.0 * Scene.from_dict(data).particle_volume).all()
+    data["fluid_blocks"] = [{"material": "water", "min": [0, 0.2], "max": [0.4, 0.4],
+                             "lower_face_wave": [0.1, 0.4]}]
+    x = Scene.from_dict(data).fluid_particles()["position"]
+    face = 0.2 + 0.1 * np.sin(2 * np.pi * x[:, 0] / 0.4)
+    assert (x[:, 1] >= face).all() and 0 < x.shape[0] < 50  # 10 x 5 before the cut
