@@ -223,6 +223,8 @@ class _Run:
             path.unlink()
 
     def start_fresh(self, sim: Simulation) -> None:
+        for note in self.scene.lattice_warnings():
+            self.warn(note)
         self.clean_previous_outputs()
         sim.prepare()
         self.write_log_header()

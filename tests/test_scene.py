@@ -87,3 +87,20 @@ def test_paint_and_shapes_build_on_one_lattice():
     x = Scene.from_dict(data).fluid_particles()["position"]
     face = 0.2 + 0.1 * np.sin(2 * np.pi * x[:, 0] / 0.4)
     assert (x[:, 1] >= face).all() and 0 < x.shape[0] < 50  # 10 x 5 before the cut
+
+
+def test_blocks_off_the_lattice_are_warned_about():
+    """Two layers stacked at 0.26 with spacing 0.04 (6.5 spacings) leave their rows 1.5 spacings
+    apart: a warning names
+    both blocks, the axis and the gap; stacked at 0.24 (6 spacings) they continue the lattice."""
+    def layers(height):
+        return {**MULTIPHASE_BASE, "fluid_blocks": [
+            {"material": "water", "min": [0, 0], "max": [0.4, height]},
+            {"material": "oil", "min": [0, height], "max": [0.4, 2 * height]}]}
+    notes = Scene.from_dict(layers(0.26), source="layers.toml").lattice_warnings()
+    assert len(notes) == 1
+    assert notes[0].startswith("layers.toml: [[fluid_blocks]] #1 and #2 meet at axis 1 = 0.26")
+    assert "1.5 spacings apart" in notes[0]
+    assert Scene.from_dict(layers(0.24)).lattice_warnings() == []
+    for path in EXAMPLES:
+        assert Scene.from_toml(path).lattice_warnings() == [], path

@@ -278,6 +278,39 @@ class Scene:
         """Positions, velocities and per-particle material data of every fluid block."""
         return build_fluid(self)
 
+    def lattice_warnings(self) -> list[str]:
+        """Blocks that touch face to face but whose lattices do not continue each other.
+
+        A block is filled with whole spacings from its ``min``; if it is not a whole number of
+        spacings long, the particle rows either side of a shared face are more (or less) than
+        one spacing apart: a gap (or overlap) that starts the fluid off rest density.
+        """
+        d = self.spacing
+        blocks = [(i, b) for i, b in enumerate(self.settings["fluid_blocks"], 1)
+                  if not b["paint"]]
+        notes = []
+        for i, a in blocks:
+            counts = block_counts(a, d)
+            for j, b in blocks:
+                for k in range(self.dim):
+                    if abs(a["max"][k] - b["min"][k]) > 1e-9 * max(1.0, abs(a["max"][k])):
+                        continue
+                    if any(a["max"][m] <= b["min"][m] or b["max"][m] <= a["min"][m]
+                           for m in range(self.dim) if m != k):
+                        continue
+                    last_a = a["min"][k] + (counts[k] - 0.5) * d
+                    first_b = b["min"][k] + 0.5 * d
+                    rows = (first_b - last_a) / d
+                    if abs(rows - 1.0) > 1e-6:
+                        length = (a["max"][k] - a["min"][k]) / d
+                        notes.append(
+                            f"{self.source}: [[fluid_blocks]] #{i} and #{j} meet at axis {k} = "
+                            f"{a['max'][k]:g}, but #{i} is {length:.4g} spacings long: their "
+                            f"particle rows there are {rows:.3g} spacings apart (1 expected). "
+                            "Make block lengths whole spacings, or paint one block into the "
+                            "other (paint = true)")
+        return notes
+
     def fluid_count(self) -> int:
         return int(build_fluid(self)["position"].shape[0])
 
