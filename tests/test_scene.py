@@ -91,8 +91,8 @@ def test_paint_and_shapes_build_on_one_lattice():
 
 def test_blocks_off_the_lattice_are_warned_about():
     """Two layers stacked at 0.26 with spacing 0.04 (6.5 spacings) leave their rows 1.5 spacings
-    apart: a warning names
-    both blocks, the axis and the gap; stacked at 0.24 (6 spacings) they continue the lattice."""
+    apart: a warning names both blocks, the axis and the gap; stacked at 0.24 (6 spacings) they
+    continue the lattice. No example scene triggers it."""
     def layers(height):
         return {**MULTIPHASE_BASE, "fluid_blocks": [
             {"material": "water", "min": [0, 0], "max": [0.4, height]},
