@@ -102,7 +102,7 @@ class Simulation:
         self._scratch: dict[str, np.ndarray] = {}
         self._fluid_pairs = PairBuffers()
         self._boundary_pairs = PairBuffers()
-        self._kernel_at_zero = kernel_value(0.0, self.support_radius, self.kernel_kind, self.dim)
+        self.kernel_at_zero = kernel_value(0.0, self.support_radius, self.kernel_kind, self.dim)
 
     # ------------------------------------------------------------------ helpers
     def _default_speed_bound(self) -> float:

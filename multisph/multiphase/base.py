@@ -38,17 +38,17 @@ class Formulation:
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-        self.fields: SolverFields | None = None
 
     def neighbor_weights(self, sim) -> np.ndarray:
         """The weights w_j the neighbour search sums its kernel values with."""
         raise NotImplementedError
 
     def update(self, sim) -> SolverFields:
-        """Fields for the current particle order, and the densities from the kernel sums."""
+        """Fields for the current particle order, and the densities from the kernel sums of
+        the neighbour lists built with :meth:`neighbor_weights` (called first, every step)."""
         raise NotImplementedError
 
     @staticmethod
     def _density(sim, weight, rest, out) -> None:
         summation_density(weight, rest, sim.fluid_neighbors.kernel_sum,
-                          sim.boundary_neighbors.kernel_sum, sim._kernel_at_zero, out)
+                          sim.boundary_neighbors.kernel_sum, sim.kernel_at_zero, out)

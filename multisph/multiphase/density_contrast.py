@@ -34,13 +34,13 @@ class DensityContrast(Formulation):
     name = "density_contrast"
 
     def neighbor_weights(self, sim) -> np.ndarray:
-        weight = sim.scratch("formulation_volume", sim.state.density)
+        self._weight = weight = sim.scratch("formulation_volume", sim.state.density)
         weight[:] = sim.particle_volume
         return weight
 
     def update(self, sim) -> SolverFields:
         s = sim.state
-        weight = self.neighbor_weights(sim)
+        weight = self._weight  # filled by neighbor_weights for this step's particles
         ones = sim.scratch("formulation_ones", s.density)
         ones[:] = 1.0
         scale = sim.scratch("formulation_scale", s.density)
@@ -48,5 +48,4 @@ class DensityContrast(Formulation):
         relative = sim.scratch("relative_density", s.density)
         self._density(sim, weight, ones, relative)
         np.multiply(relative, s.rest_density, out=s.density)  # rho~ = m delta = rho0 r
-        self.fields = SolverFields(weight, relative, ones, scale)
-        return self.fields
+        return SolverFields(weight, relative, ones, scale)

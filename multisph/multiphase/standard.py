@@ -26,5 +26,4 @@ class Standard(Formulation):
         scale = sim.scratch("formulation_scale", s.density)
         scale[:] = 1.0
         self._density(sim, s.mass, s.rest_density, s.density)
-        self.fields = SolverFields(s.mass, s.density, s.rest_density, scale)
-        return self.fields
+        return SolverFields(s.mass, s.density, s.rest_density, scale)

@@ -38,23 +38,23 @@ SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 # failures, not asserted: the runs are not bit-reproducible (Numba's parallel reductions sum in
 # a varying order and the settling flow is chaotic), and with the spurious wall circulation
 # (README, status section) several figures landed on both sides of their limit in repeated runs
-# of the same code (e.g. DFSPH 1:100 speeds passed once in a fresh clone). The flag says whether
-# the miss was clear in every run seen so far.
-NOT_REACHED: dict[tuple[str, str, int], tuple[str, bool]] = {
-    ("profile", "dfsph", 1000): ("band error -5.4 % (limit 5 %)", False),
-    ("continuity", "dfsph", 10): ("jump -12 % of p_I + rho_h g h (limit 5 %)", True),
-    ("continuity", "dfsph", 100): ("jump -16 %", True),
-    ("continuity", "dfsph", 1000): ("jump -21 to -28 %", True),
-    ("flat", "dfsph", 2): ("interface height std 0.67 spacings (limit 0.5)", True),
-    ("density", "dfsph", 1000): ("max 0.01 % in one run, above 1 % in another", False),
-    ("speed", "dfsph", 10): ("0.028-0.033 m/s (limit 0.022)", True),
-    ("speed", "dfsph", 100): ("0.032-0.036 m/s, below 0.022 in one run (limit 0.022)", False),
-    ("speed", "dfsph", 1000): ("0.020-0.023 m/s (limit 0.022)", False),
-    ("speed", "wcsph_sound_speed", 2): ("0.0200-0.0215 m/s (limit 0.022)", False),
-    ("continuity", "wcsph_sound_speed", 100): ("jump -23 %", True),
-    ("density", "wcsph_sound_speed", 100): ("max 1.33 % (mean 0.10 %)", False),
-    ("speed", "wcsph_sound_speed", 100): ("0.076 m/s (limit 0.022)", True),
-    **{(check, "wcsph_sound_speed", 1000): ("blows up at t = 0.026 s (125 m/s)", True)
+# of the same code (e.g. DFSPH 1:100 speeds passed once in a fresh clone); those are marked
+# "borderline".
+NOT_REACHED: dict[tuple[str, str, int], str] = {
+    ("profile", "dfsph", 1000): "band error -5.4 % (limit 5 %), borderline",
+    ("continuity", "dfsph", 10): "jump -12 % of p_I + rho_h g h (limit 5 %)",
+    ("continuity", "dfsph", 100): "jump -16 %",
+    ("continuity", "dfsph", 1000): "jump -21 to -28 %",
+    ("flat", "dfsph", 2): "interface height std 0.67 spacings (limit 0.5)",
+    ("density", "dfsph", 1000): "max 0.01 % in one run, above 1 % in another, borderline",
+    ("speed", "dfsph", 10): "0.028-0.033 m/s (limit 0.022)",
+    ("speed", "dfsph", 100): "0.032-0.036 m/s, below 0.022 in one run (limit 0.022), borderline",
+    ("speed", "dfsph", 1000): "0.020-0.023 m/s (limit 0.022), borderline",
+    ("speed", "wcsph_sound_speed", 2): "0.0200-0.0215 m/s (limit 0.022), borderline",
+    ("continuity", "wcsph_sound_speed", 100): "jump -23 %",
+    ("density", "wcsph_sound_speed", 100): "max 1.33 % (mean 0.10 %), borderline",
+    ("speed", "wcsph_sound_speed", 100): "0.076 m/s (limit 0.022)",
+    **{(check, "wcsph_sound_speed", 1000): "blows up at t = 0.026 s (125 m/s)"
        for check in ("profile", "continuity", "flat", "density", "speed")},
 }
 
@@ -75,8 +75,8 @@ def _case(check):
     for solver, ratio in CASES:
         marks = []
         if (check, solver, ratio) in NOT_REACHED:
-            figure, _clear_miss = NOT_REACHED[(check, solver, ratio)]
-            marks.append(pytest.mark.xfail(strict=False, reason="not reached: " + figure))
+            marks.append(pytest.mark.xfail(strict=False, reason="not reached: "
+                                           + NOT_REACHED[(check, solver, ratio)]))
         params.append(pytest.param(solver, ratio, marks=marks, id=f"{solver}-1:{ratio}"))
     return pytest.mark.parametrize(("solver", "ratio"), params)
 
