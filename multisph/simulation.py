@@ -24,6 +24,7 @@ from multisph.operators import (
 )
 from multisph.pressure import PRESSURE_SOLVERS
 from multisph.scene import Scene
+from multisph.shifting import SHIFTING_MODELS
 from multisph.state import ParticleState
 from multisph.tension import build_tension_models
 from multisph.viscosity import VISCOSITY_MODELS
@@ -78,6 +79,10 @@ class Simulation:
         self.grid = make_grid(lower, upper, self.support_radius, periodic)
         self.period = self.grid.period.astype(self.dtype)
         self.wrap_lower = self.grid.lower.astype(self.dtype)
+        for k in range(self.dim):  # jittered or shifted starts: every particle in its period
+            if periodic[k]:
+                x = self.state.position[:, k]
+                x -= self.period[k] * np.floor((x - self.wrap_lower[k]) / self.period[k])
 
         self.boundary = build_boundary(samples, s["boundary_handling"]["method"], self.grid,
                                        self.kernel_kind, self.particle_volume, self.dtype)
@@ -88,6 +93,7 @@ class Simulation:
         self.solver = PRESSURE_SOLVERS[s["pressure"]["solver"]](s["pressure"])
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
         self.tension = build_tension_models(s)
+        self.shifting = SHIFTING_MODELS[s["shifting"]["method"]](s["shifting"])
 
         self.time = 0.0
         self.step_count = 0
@@ -197,8 +203,10 @@ class Simulation:
         add_to_velocity(self.state.velocity, self.state.acceleration, self.dtype(dt))
 
     def advance_positions(self, dt: float) -> None:
-        """x += dt v; remove particles that left the domain; new neighbours for the next step."""
+        """x += dt v (after the particle shift, if any); remove particles that left the domain;
+        new neighbours for the next step."""
         with self.timer("other"):
+            self.shifting.shift(self, dt)
             integrate_positions(self.state.position, self.state.velocity, self.dtype(dt),
                                 self.wrap_lower, self.period)
             self._remove_escaped()

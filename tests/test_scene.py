@@ -60,6 +60,13 @@ MULTIPHASE_BASE = {
      "positive wavelength"),
     ({"pressure": {"solver": "wcsph", "stiffness": 1e5, "sound_speed": 40.0}},
      "[pressure] sound_speed = 40.0: give either stiffness"),
+    ({"shifting": {"method": "xu2009"}},
+     "[shifting] method = 'xu2009': allowed values are 'none', 'lind2012'"),
+    ({"shifting": {"method": "lind2012", "max_shift": 2.0}},
+     "[shifting] max_shift = 2.0: must lie in [0.0, 0.5]"),
+    ({"fluid_blocks": [{"material": "water", "min": [0, 0], "max": [0.4, 0.2],
+                        "jitter": 0.7}]},
+     "[[fluid_blocks]] #1 jitter = 0.7: must lie in [0.0, 0.5]"),
 ])
 def test_multiphase_scene_errors_name_key_value_and_allowed(change, expected):
     data = {**MULTIPHASE_BASE, **change}

@@ -91,6 +91,16 @@ class DFSPH(PressureSolver):
         DFSPH factor alpha as Jacobi preconditioner converges in a few tens of iterations. The
         velocity is updated once, with the converged stiffness. There is no free surface in
         such problems, so the few-neighbour rule of the divergence source is not applied.
+
+        In a fully periodic domain without walls a uniform stiffness moves no particle (the
+        symmetric pressure force of a constant field is the small shifting term 2 k sum grad W),
+        and no motion changes the mean density of a fixed volume: M is (nearly) singular with
+        the constant vector as null space, and the mean of the source cannot be removed. CG then
+        chased that mean with stiffnesses of 1e4 and flipped a Taylor-Green vortex in one step.
+        There CG runs on P M P with P the projection onto zero mean (source, operator output and
+        preconditioned residual), the standard treatment of a pure-Neumann Poisson problem:
+        pressure is defined up to a constant, and the solver removes density deviations from
+        the mean.
         """
         s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
         f = sim.fields
@@ -110,17 +120,24 @@ class DFSPH(PressureSolver):
         source = dt * change.astype(np.float64)
         if use_density:
             source += f.density - f.rest
+        enclosed = sim.boundary.position.shape[0] == 0 and all(sim.periodic[:sim.dim])
+        if enclosed:
+            source -= source.mean()
         inverse_rest = 1.0 / f.rest.astype(np.float64)
         residual = source / dt**2
         error = float(np.mean(np.abs(source) * inverse_rest))
         k = np.zeros(n)
         z = s.dfsph_factor * residual
+        if enclosed:
+            z -= z.mean()
         direction = z.copy()
         rz = float(residual @ z)
         iterations = 0
         while ((error > tolerance or iterations < min_iterations)
                and iterations < self.max_iterations and rz > 0.0):
             m_direction = operator(direction.astype(s.density.dtype)).astype(np.float64)
+            if enclosed:
+                m_direction -= m_direction.mean()  # P M P with P the zero-mean projection
             curvature = float(direction @ m_direction)
             if curvature <= 0.0:
                 break
@@ -129,6 +146,8 @@ class DFSPH(PressureSolver):
             residual -= step * m_direction
             error = float(np.mean(np.abs(residual) * dt**2 * inverse_rest))
             z = s.dfsph_factor * residual
+            if enclosed:
+                z -= z.mean()
             rz_next = float(residual @ z)
             direction = z + (rz_next / rz) * direction
             rz = rz_next

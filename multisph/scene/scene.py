@@ -74,6 +74,13 @@ VISCOSITY_KEYS = {
     "xsph_factor": ("float", 0.05, (0.0, 1.0)),
 }
 BOUNDARY_HANDLING_KEYS = {"method": ("choice", "akinci2012", ("akinci2012",))}
+SHIFTING_KEYS = {
+    "method": ("choice", "none", ("none", "lind2012")),
+    "coefficient": ("float", 2.0, "positive"),  # A of D = A h |v| dt (Lind et al. 2012)
+    "max_shift": ("float", 0.1, (0.0, 0.5)),  # per step, in particle diameters
+    "free_surface_threshold": ("float", 0.95, (0.0, 1.0)),  # rho / rho0 below: not shifted
+    "velocity_correction": ("bool", True, None),
+}
 MULTIPHASE_KEYS = {
     "formulation": ("choice", "density_contrast", ("density_contrast", "standard")),
 }
@@ -115,6 +122,11 @@ BLOCK_KEYS = {
     # paint: relabel the particles of earlier blocks inside the region instead of adding new
     # ones (a blob or layer inside a filled tank, on the same lattice)
     "paint": ("bool", False, None),
+    # random displacement of each lattice site, uniform in [-jitter, jitter] spacings per axis
+    # (a disordered start, e.g. for a periodic flow whose strain would align lattice rows);
+    # ``seed`` makes it reproducible
+    "jitter": ("float", 0.0, (0.0, 0.5)),
+    "seed": ("int", 0, (0, 2**31 - 1)),
 }
 BOUNDARY_KEYS = {
     "box": {"min": ("vector", _REQUIRED, None), "max": ("vector", _REQUIRED, None)},
@@ -131,7 +143,8 @@ BOUNDARY_COMMON = {
     "layers": ("int", None, (1, 8)),  # default: 2 for boxes (lattice walls), 1 otherwise
     "volume": ("choice", "auto", ("auto", "akinci2012", "lattice")),
 }
-SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "boundary_handling",
+SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "shifting",
+            "boundary_handling",
             "multiphase", "surface_tension", "interfacial_tension", "materials", "interfaces",
             "fluid_blocks", "boundaries", "output")
 
@@ -364,6 +377,9 @@ def build_fluid(scene: Scene) -> dict[str, np.ndarray]:
         x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
         if block["shape"] != "box" or block["lower_face_wave"] is not None:
             x = x[block_region(block, x)]
+        if block["jitter"] > 0.0:
+            rng = np.random.default_rng(block["seed"])
+            x = x + rng.uniform(-block["jitter"], block["jitter"], x.shape) * d
         v = np.zeros_like(x)
         if block["velocity"] is not None:
             v[:] = block["velocity"]
@@ -440,6 +456,7 @@ def validate(data: dict, source: str) -> dict:
         v.fail("[pressure]", "sound_speed", out["pressure"]["sound_speed"],
                "give either stiffness (one Tait B for all phases) or sound_speed, not both")
     out["viscosity"] = v.section("[viscosity]", data.get("viscosity", {}), VISCOSITY_KEYS)
+    out["shifting"] = v.section("[shifting]", data.get("shifting", {}), SHIFTING_KEYS)
     out["multiphase"] = v.section("[multiphase]", data.get("multiphase", {}), MULTIPHASE_KEYS)
     out["boundary_handling"] = v.section("[boundary_handling]",
                                          data.get("boundary_handling", {}),

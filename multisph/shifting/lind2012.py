@@ -1,0 +1,138 @@
+"""Fickian particle shifting (Xu, Stansby & Laurence 2009, J. Comput. Phys. 228; Lind, Xu,
+Stansby & Rogers 2012, J. Comput. Phys. 231, eq. 20-23).
+
+Particles are moved down the gradient of their concentration, the kernel sum C_i = sum_j V_j W_ij:
+
+    delta r_i = -D_i grad C_i,   grad C_i = sum_j V_j grad W_ij + sum_b V_b grad W_ib,
+    D_i = A h |v_i| dt                                          (Lind et al. 2012, eq. 22)
+
+with A of order 1 (Lind et al. use 2) and h the smoothing length (half the support radius
+here). Walls count as neighbours, so particles are pushed away from them as from crowded
+fluid. The velocity is then carried to the shifted position by a first-order Taylor step,
+v_i += (grad v)_i . delta r_i with (grad v)_i = sum_j V_j (v_j - v_i) (x) grad W_ij (Lind et
+al. 2012, eq. 24; the same correction they apply to the pressure is not needed here, the
+solvers recompute it).
+
+Two choices the papers leave open, made here:
+- The anti-pairing term R (W_ij / W(dx))^n of Lind et al. eq. 23 is left out (R = 0, Xu et al.
+  2009's form): the pressure solvers keep pairs apart.
+- Free surfaces: Lind et al. remove the normal component near a free surface; here particles
+  whose kernel sum rho_i / rho0_i is below ``free_surface_threshold`` are not shifted at all,
+  so a surface is not smeared. Shifting is meant for confined and periodic flows.
+- Each shift is bounded by ``max_shift`` particle diameters.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from multisph.operators import FASTMATH
+from multisph.shifting.base import ShiftingModel
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def fickian_shift(velocity, weight, density, rest, f_start, f_index, f_grad, b_volume, b_start,
+                  b_index, b_grad, diffusion, max_shift, threshold, shift):
+    """delta r_i = -A h |v_i| dt grad C_i for interior particles (Lind et al. 2012, eq. 20-22);
+    ``diffusion`` = A h dt, ``max_shift`` bounds |delta r_i|."""
+    n, dim = velocity.shape
+    for i in nb.prange(n):
+        g0 = 0.0
+        g1 = 0.0
+        g2 = 0.0
+        if density[i] >= threshold * rest[i]:
+            for s in range(f_start[i], f_start[i + 1]):
+                j = f_index[s]
+                v = weight[j] / density[j]  # V_j = m_j / rho_j, or 1 / delta_j (contrast)
+                g0 += v * f_grad[s, 0]
+                if dim > 1:
+                    g1 += v * f_grad[s, 1]
+                if dim > 2:
+                    g2 += v * f_grad[s, 2]
+            for s in range(b_start[i], b_start[i + 1]):
+                v = b_volume[b_index[s]]
+                g0 += v * b_grad[s, 0]
+                if dim > 1:
+                    g1 += v * b_grad[s, 1]
+                if dim > 2:
+                    g2 += v * b_grad[s, 2]
+        speed2 = velocity[i, 0] * velocity[i, 0]
+        if dim > 1:
+            speed2 += velocity[i, 1] * velocity[i, 1]
+        if dim > 2:
+            speed2 += velocity[i, 2] * velocity[i, 2]
+        c = -diffusion * np.sqrt(speed2)
+        d0 = c * g0
+        d1 = c * g1
+        d2 = c * g2
+        length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if length > max_shift:
+            f = max_shift / length
+            d0 *= f
+            d1 *= f
+            d2 *= f
+        shift[i, 0] = d0
+        if dim > 1:
+            shift[i, 1] = d1
+        if dim > 2:
+            shift[i, 2] = d2
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def taylor_velocity_change(velocity, weight, density, f_start, f_index, f_grad, shift, out):
+    """dv_i = (grad v)_i . delta r_i, (grad v)_i = sum_j V_j (v_j - v_i) (x) grad W_ij (Lind et
+    al. 2012, eq. 24)."""
+    n, dim = velocity.shape
+    for i in nb.prange(n):
+        dv0 = 0.0
+        dv1 = 0.0
+        dv2 = 0.0
+        for s in range(f_start[i], f_start[i + 1]):
+            j = f_index[s]
+            dot = f_grad[s, 0] * shift[i, 0]
+            if dim > 1:
+                dot += f_grad[s, 1] * shift[i, 1]
+            if dim > 2:
+                dot += f_grad[s, 2] * shift[i, 2]
+            c = weight[j] / density[j] * dot
+            dv0 += c * (velocity[j, 0] - velocity[i, 0])
+            if dim > 1:
+                dv1 += c * (velocity[j, 1] - velocity[i, 1])
+            if dim > 2:
+                dv2 += c * (velocity[j, 2] - velocity[i, 2])
+        out[i, 0] = dv0
+        if dim > 1:
+            out[i, 1] = dv1
+        if dim > 2:
+            out[i, 2] = dv2
+
+
+class Lind2012(ShiftingModel):
+    """Fickian shifting with coefficient ``coefficient`` (A), bounded by ``max_shift``
+    particle diameters per step; ``velocity_correction`` carries v to the new position."""
+
+    name = "lind2012"
+
+    def __init__(self, settings: dict) -> None:
+        super().__init__(settings)
+        self.coefficient = float(settings.get("coefficient", 2.0))
+        self.max_shift = float(settings.get("max_shift", 0.1))
+        self.threshold = float(settings.get("free_surface_threshold", 0.95))
+        self.velocity_correction = bool(settings.get("velocity_correction", True))
+
+    def shift(self, sim, dt: float) -> None:
+        s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
+                           sim.fields)
+        delta = sim.scratch("shift", s.position)
+        diffusion = self.coefficient * sim.smoothing_length * dt
+        fickian_shift(s.velocity, f.weight, f.density, f.rest, fl.start, fl.index, fl.gradient,
+                      b.volume, bl.start, bl.index, bl.gradient, sim.dtype(diffusion),
+                      sim.dtype(self.max_shift * sim.particle_diameter), sim.dtype(self.threshold),
+                      delta)
+        if self.velocity_correction:
+            change = sim.scratch("shift_velocity", s.velocity)
+            taylor_velocity_change(s.velocity, f.weight, f.density, fl.start, fl.index,
+                                   fl.gradient, delta, change)
+            s.velocity += change
+        s.position += delta

@@ -1,0 +1,82 @@
+"""Taylor-Green vortex, 2D, periodic unit square, Re = 100 (shared/reference/README.md):
+u = -U e^{bt} cos(2 pi x) sin(2 pi y), v = U e^{bt} sin(2 pi x) cos(2 pi y), b = -8 pi^2 / Re.
+
+The issue's check: the maximum speed decays within 10 % of exp(-8 pi^2 t / Re) up to t = 0.5.
+Setup (see examples/taylor_green_2d.toml): DFSPH with both-signs sources (CG), Wendland C2
+with a support of 3 spacings, Fickian particle shifting (Lind et al. 2012) and a lattice
+jittered by 0.1 spacings. On a perfect lattice the flow's strain squeezes lattice rows at the
+stagnation points; the summation density of those rows drifts (mean 1.24 rho0 by t = 0.2 with
+the cubic spline) and the vortex decays 20 % too fast by t = 0.5.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from multisph import Scene, Simulation
+
+RE = 100.0
+
+
+def vortex_scene(radius: float, jitter: float = 0.1, **changes) -> Scene:
+    settings = {
+        "name": "taylor_green",
+        "simulation": {"dimension": 2, "particle_radius": radius, "gravity": [0.0, 0.0],
+                       "periodic": [True, True], "domain_min": [0.0, 0.0],
+                       "domain_max": [1.0, 1.0], "kernel": "wendland_c2",
+                       "support_factor": 6.0},
+        "time": {"max_dt": 0.005, "cfl_factor": 0.5},
+        "pressure": {"solver": "dfsph", "clamp_negative": False},
+        "viscosity": {"method": "morris1997"},
+        "shifting": {"method": "lind2012"},
+        "materials": [{"name": "fluid", "density": 1.0, "viscosity": 1.0 / RE}],
+        "fluid_blocks": [{"material": "fluid", "min": [0.0, 0.0], "max": [1.0, 1.0],
+                          "velocity_field": "taylor_green", "amplitude": 1.0,
+                          "jitter": jitter, "seed": 0}],
+    }
+    for section, values in changes.items():
+        settings[section] = {**settings[section], **values}
+    return Scene.from_dict(settings)
+
+
+def mode_amplitude(sim) -> float:
+    """Least-squares amplitude of the Taylor-Green mode in the particle velocities."""
+    x, v = sim.state.position.astype(np.float64), sim.state.velocity.astype(np.float64)
+    k = 2.0 * np.pi
+    bx = -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])
+    by = np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])
+    return float((v[:, 0] * bx + v[:, 1] * by).sum() / (bx * bx + by * by).sum())
+
+
+def test_taylor_green_decay_of_the_maximum_speed():
+    sim = Simulation(vortex_scene(0.005))
+    u0 = float(np.linalg.norm(sim.state.velocity, axis=1).max())
+    times = np.arange(0.05, 0.5001, 0.05)
+    ratios = []
+    for t in times:
+        sim.run_until(t)
+        analytic = np.exp(-8.0 * np.pi**2 * t / RE)
+        ratios.append(float(np.linalg.norm(sim.state.velocity, axis=1).max()) / u0 / analytic)
+    ratios = np.array(ratios)
+    table = dict(zip(times.round(2), ratios.round(3), strict=True))
+    assert np.all(np.abs(ratios - 1.0) < 0.10), table
+    # the coherent vortex, not only its fastest particle, follows the analytic decay
+    amplitude = mode_amplitude(sim) / np.exp(-8.0 * np.pi**2 * 0.5 / RE)
+    assert abs(amplitude - 1.0) < 0.10, amplitude
+    # shifting keeps the distribution regular: without it the mean summation density of the
+    # disordered particles drifts to 1.035 rho0 by t = 0.5 (measured), with it 1.002
+    assert abs(float(sim.fields.density.mean()) - 1.0) < 0.01
+
+
+def test_enclosed_periodic_cg_does_not_chase_the_mean_density():
+    """In a fully periodic domain without walls no motion changes the mean density, and a
+    uniform stiffness moves no particle on a lattice. Before the solver removed the mean of
+    its source, CG answered a 0.1 % mean density error with stiffnesses of 7e3 and reversed
+    this vortex in one step (amplitude -1.18 after 5 steps)."""
+    sim = Simulation(vortex_scene(0.01, jitter=0.0,
+                                  simulation={"kernel": "cubic_spline", "support_factor": 4.0},
+                                  shifting={"method": "none"}, viscosity={"method": "none"}))
+    for _ in range(10):
+        sim.step()
+    assert np.abs(sim.state.density_stiffness).max() < 10.0
+    assert mode_amplitude(sim) > 0.95
