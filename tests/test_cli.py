@@ -93,7 +93,7 @@ BAD_SCENES = {
     "out of range": (_set("simulation", "support_factor", 20.0),
                      "support_factor = 20.0: must lie in [2.0, 8.0]"),
     "unknown choice": (_set("pressure", "solver", "sph"),
-                       "solver = 'sph': allowed values are 'dfsph', 'wcsph'"),
+                       "solver = 'sph': allowed values are 'dfsph', 'iisph', 'wcsph'"),
     "unknown material": (lambda d: d["fluid_blocks"][0].update(material="oil"),
                          "[[fluid_blocks]] #1 material = 'oil': allowed values are 'water'"),
     "missing key": (lambda d: d["simulation"].pop("particle_radius"),

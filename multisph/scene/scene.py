@@ -2,7 +2,7 @@
 
 Every error names the file, the key, the offending value and what is allowed, e.g.::
 
-    dam.toml: [pressure] solver = 'sph': allowed values are 'dfsph', 'wcsph'
+    dam.toml: [pressure] solver = 'sph': allowed values are 'dfsph', 'iisph', 'wcsph'
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ TIME_KEYS = {
     "dt": ("float", None, "positive"),
 }
 PRESSURE_COMMON = {
-    "solver": ("choice", "dfsph", ("dfsph", "wcsph")),
+    "solver": ("choice", "dfsph", ("dfsph", "iisph", "wcsph")),
     "clamp_negative": ("bool", True, None),
 }
 PRESSURE_KEYS = {
@@ -60,6 +60,13 @@ PRESSURE_KEYS = {
         "divergence_solver": ("bool", True, None),
         "warm_start": ("bool", True, None),
         "relaxation": ("float", 1.0, (0.05, 1.0)),
+    },
+    "iisph": {
+        "min_iterations": ("int", 2, (0, 10_000)),
+        "max_iterations": ("int", 100, (1, 10_000)),
+        "max_density_error": ("float", 0.05, "positive"),  # mean compression, percent
+        "warm_start": ("bool", True, None),
+        "relaxation": ("float", 0.5, (0.05, 1.0)),  # omega of the relaxed Jacobi iteration
     },
     "wcsph": {
         "stiffness": ("float", None, "positive"),  # default 50000 Pa unless sound_speed is set

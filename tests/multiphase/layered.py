@@ -17,6 +17,8 @@ SOLVERS = {
     # 0.001 %: the mean-error criterion otherwise stops while light particles at the interface
     # still jitter (0.1-0.3 m/s at 1:1000 with 0.01 %, measured)
     "dfsph": {"solver": "dfsph", "max_density_error": 0.001},
+    # the same tolerance; IISPH needs 90-150 iterations per step there
+    "iisph": {"solver": "iisph", "max_density_error": 0.001, "max_iterations": 500},
     # one Tait B for all phases (c = 40 m/s in the heavy one): the light phase is as stiff in
     # pressure and its sound speed sets the time step. One sound speed for all phases
     # (sound_speed = 40) blew up at 1:1000.

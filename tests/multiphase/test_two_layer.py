@@ -30,6 +30,7 @@ from layered import (
 from multisph import Simulation
 
 CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
+         ("iisph", 2), ("iisph", 10), ("iisph", 100), ("iisph", 1000),
          ("wcsph_sound_speed", 2), ("wcsph_sound_speed", 10), ("wcsph_sound_speed", 100),
          ("wcsph_sound_speed", 1000)]
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
@@ -51,6 +52,14 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     ("speed", "dfsph", 100): "0.032-0.036 m/s, below 0.022 in one run (limit 0.022), borderline",
     ("speed", "dfsph", 1000): "0.020-0.023 m/s (limit 0.022), borderline",
     ("speed", "wcsph_sound_speed", 2): "0.0200-0.0215 m/s (limit 0.022), borderline",
+    # IISPH runs were reproducible in three repeats (same figures)
+    ("profile", "iisph", 2): "band error 5.2 % (limit 5 %)",
+    ("speed", "iisph", 2): "0.083 m/s (limit 0.022)",
+    ("continuity", "iisph", 10): "jump -15 %",
+    ("continuity", "iisph", 100): "jump -17 %",
+    ("profile", "iisph", 1000): "band error 5.5 %",
+    ("continuity", "iisph", 1000): "jump -22 %",
+    ("density", "iisph", 1000): "max 4.9 % (limit 1 %)",
     ("continuity", "wcsph_sound_speed", 100): "jump -23 %",
     ("density", "wcsph_sound_speed", 100): "max 1.33 % (mean 0.10 %), borderline",
     ("speed", "wcsph_sound_speed", 100): "0.076 m/s (limit 0.022)",

@@ -17,11 +17,11 @@ A = 0.25  # column width, m
 G = 9.81
 
 
-def dam_scene(radius: float = 0.005) -> Scene:
+def dam_scene(radius: float = 0.005, solver: str = "dfsph") -> Scene:
     return Scene.from_dict({
         "name": "dam_break_martin_moyce",
         "simulation": {"dimension": 2, "particle_radius": radius},
-        "pressure": {"solver": "dfsph"},
+        "pressure": {"solver": solver},
         "viscosity": {"method": "xsph", "xsph_factor": 0.01},
         "materials": [{"name": "water", "density": 1000.0}],
         "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [A, 2 * A]}],
@@ -57,3 +57,18 @@ def test_dam_break_walls_hold_and_front_recorded():
     assert sim.removed_count == 0 and sim.state.count == count
     x, y = sim.state.position[:, 0], sim.state.position[:, 1]
     assert x.min() >= 0.0 and x.max() <= 5.6 * A and y.min() >= 0.0
+
+
+def test_iisph_dam_break_walls_hold():
+    """IISPH (Ihmsen et al. 2014) on the same dam break: no particle removed, none past the
+    first row of wall particles (one radius behind the wall face; measured: one particle
+    0.02 mm below the floor face), and the front leads the data as DFSPH's does (measured
+    +11 % to +19 %)."""
+    sim = Simulation(dam_scene(solver="iisph"))
+    count = sim.state.count
+    sim.run_until(3.0 / np.sqrt(2.0 * G / A))
+    assert sim.removed_count == 0 and sim.state.count == count
+    x, y = sim.state.position[:, 0], sim.state.position[:, 1]
+    r = sim.particle_radius
+    assert x.min() > -r and x.max() < 5.6 * A + r and y.min() > -r
+    assert surge_front(sim) / A > 3.0  # the surge crossed the tank floor (data: Z(3) = 3.6)

@@ -14,6 +14,9 @@ SOLVERS = {
     # which only converges with the density error
     "dfsph": ({"solver": "dfsph", "max_density_error": 0.01}, 0.001),
     "wcsph": ({"solver": "wcsph", "stiffness": 300000.0}, 0.01),
+    # relaxed Jacobi (omega 0.5) without a divergence solve needs ~100 iterations per step at
+    # 0.01 %; with the default cap of 100 the top band was 5.1 % off (measured)
+    "iisph": ({"solver": "iisph", "max_density_error": 0.01, "max_iterations": 500}, 0.001),
 }
 
 
