@@ -51,7 +51,7 @@ def two_layer_scene(ratio: float, solver: str, formulation: str = "density_contr
     })
 
 
-def settle(scene: Scene, settle_time: float = 1.5, average_time: float = 0.3):
+def settle(scene: Scene, settle_time: float = 3.0, average_time: float = 0.3):
     """Run to rest, then average each particle's pressure and density over ``average_time``.
 
     Returns a dict of arrays indexed by particle id, and the simulation.

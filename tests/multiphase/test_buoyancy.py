@@ -33,9 +33,9 @@ def test_blob_terminal_speed(blob_density):
 
 def test_equal_density_blob_is_much_slower():
     """Control: a blob of the ambient density has no buoyancy. It still drifts with the box's
-    spurious wall circulation (about 1.2 cm/s here: Akinci walls with factor 1 leave the wall
-    rows at about twice the hydrostatic pressure), which must stay well below the buoyant
-    speeds (3.3 and 4.0 cm/s measured)."""
+    settling flow (about 1.2 cm/s here, between 0.3 and 0.8 s: a tank started without
+    pressure sloshes for seconds, see test_two_layer.py), which must stay well below the
+    buoyant speeds (3.3 and 4.0 cm/s measured)."""
     sim = blob_simulation(AMBIENT)
     velocity = blob_velocity(sim, 0.3, 0.8)
     assert abs(velocity) < 0.4 * faxen_terminal_speed(500.0), velocity

@@ -35,34 +35,32 @@ CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
          ("wcsph_sound_speed", 1000)]
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 
-# Targets not reached, with the figures measured (2026-12-12). They are recorded as expected
-# failures, not asserted: the runs are not bit-reproducible (Numba's parallel reductions sum in
-# a varying order and the settling flow is chaotic), and with the spurious wall circulation
-# (README, status section) several figures landed on both sides of their limit in repeated runs
-# of the same code (e.g. DFSPH 1:100 speeds passed once in a fresh clone); those are marked
-# "borderline".
+# Targets not reached, with the figures measured (2026-12-12, 3 s of settling; two repeated
+# runs gave the same figures). They are recorded as expected failures, not asserted. Checks that
+# pass within 15 % of their limit are marked "borderline" the same way: Numba's parallel
+# reductions may sum in another order on another machine, and the settling flow is chaotic.
+#
+# Settling: the tanks start on lattices at rest density with no pressure, so the first steps
+# slosh (DFSPH 1:10: max speed 28 cm/s at 0.25 s, 3.1 at 1 s, 2.5 at 1.5 s, 1.8 at 3 s, 0.7 at
+# 3.5 s). After 1.5 s, the settling time used before, DFSPH's speeds were 2.8-3.6 cm/s at 1:10
+# and 1:100 (limit 2.2).
 NOT_REACHED: dict[tuple[str, str, int], str] = {
-    ("profile", "dfsph", 1000): "band error -5.4 % (limit 5 %), borderline",
-    ("continuity", "dfsph", 10): "jump -12 % of p_I + rho_h g h (limit 5 %)",
-    ("continuity", "dfsph", 100): "jump -16 %",
-    ("continuity", "dfsph", 1000): "jump -21 to -28 %",
-    ("flat", "dfsph", 2): "interface height std 0.67 spacings (limit 0.5)",
-    ("density", "dfsph", 1000): "max 0.01 % in one run, above 1 % in another, borderline",
-    ("speed", "dfsph", 10): "0.028-0.033 m/s (limit 0.022)",
-    ("speed", "dfsph", 100): "0.032-0.036 m/s, below 0.022 in one run (limit 0.022), borderline",
-    ("speed", "dfsph", 1000): "0.020-0.023 m/s (limit 0.022), borderline",
-    ("speed", "wcsph_sound_speed", 2): "0.0200-0.0215 m/s (limit 0.022), borderline",
-    # IISPH runs were reproducible in three repeats (same figures)
-    ("profile", "iisph", 2): "band error 5.2 % (limit 5 %)",
-    ("speed", "iisph", 2): "0.083 m/s (limit 0.022)",
-    ("continuity", "iisph", 10): "jump -15 %",
-    ("continuity", "iisph", 100): "jump -17 %",
-    ("profile", "iisph", 1000): "band error 5.5 %",
-    ("continuity", "iisph", 1000): "jump -22 %",
-    ("density", "iisph", 1000): "max 4.9 % (limit 1 %)",
-    ("continuity", "wcsph_sound_speed", 100): "jump -23 %",
-    ("density", "wcsph_sound_speed", 100): "max 1.33 % (mean 0.10 %), borderline",
-    ("speed", "wcsph_sound_speed", 100): "0.076 m/s (limit 0.022)",
+    ("flat", "dfsph", 2): "interface height std 0.68 spacings (limit 0.5)",
+    ("continuity", "dfsph", 10): "jump -6.6 % of p_I + rho_h g h (limit 5 %)",
+    ("continuity", "dfsph", 100): "jump -13.8 %",
+    ("continuity", "dfsph", 1000): "jump -17.4 %",
+    ("density", "dfsph", 1000): "max 0.89 % (limit 1 %), borderline",
+    ("speed", "iisph", 2): "2.07 cm/s (limit 2.17), borderline",
+    ("speed", "iisph", 10): "2.02 cm/s, borderline",
+    ("profile", "iisph", 10): "band error 4.3 % (limit 5 %), borderline",
+    ("profile", "iisph", 100): "band error 4.9 %, borderline",
+    ("continuity", "iisph", 100): "jump -16.5 %",
+    ("profile", "iisph", 1000): "band error 8.2 %",
+    ("continuity", "iisph", 1000): "jump -28 %",
+    ("density", "iisph", 1000): "max 3.6 % (limit 1 %)",
+    ("continuity", "wcsph_sound_speed", 10): "jump +7.4 %",
+    ("continuity", "wcsph_sound_speed", 100): "jump -17.7 %",
+    ("speed", "wcsph_sound_speed", 100): "4.7 cm/s",
     **{(check, "wcsph_sound_speed", 1000): "blows up at t = 0.026 s (125 m/s)"
        for check in ("profile", "continuity", "flat", "density", "speed")},
 }
