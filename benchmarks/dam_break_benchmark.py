@@ -37,9 +37,10 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
     sim.step()  # the first step includes compilation; it is not counted
     for key in sim.timings:
         sim.timings[key] = 0.0
-    steps, pressure_it, divergence_it = 0, 0, 0
+    steps, pressure_it, divergence_it, particle_steps = 0, 0, 0, 0
     start = time.perf_counter()
     while sim.time < stop_at and (max_steps is None or steps < max_steps):
+        particle_steps += sim.state.count  # the particles this step moves (emitters add)
         info = sim.step()
         steps += 1
         pressure_it += info["pressure_iterations"]
@@ -53,7 +54,7 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
         "steps": steps,
         "simulated_time": sim.time,
         "ms_per_step": 1e3 * seconds / steps,
-        "particle_steps_per_s": n * steps / seconds,
+        "particle_steps_per_s": particle_steps / seconds,
         "neighbor_ms": 1e3 * t["neighbors"] / steps,
         "pressure_ms": 1e3 * t["pressure"] / steps,
         "divergence_ms": 1e3 * t["divergence"] / steps,

@@ -2,10 +2,13 @@
 
     python benchmarks/double_dam_break_benchmark.py [--stop-at 1.0] [--repeat N] [--max-steps N]
 
-The scene is SPlisHSPlasH's DoubleDamBreakMultiPhase, blocks variant (the third fluid starts as
-a block instead of entering through an emitter): examples/double_dam_break_3d.toml for multisph
-(density contrast formulation) and shared/peers/scenes/DoubleDamBreakMultiPhase_blocks.json for
-SPlisHSPlasH. Both fill the blocks with the same 8,596 particles at the same positions. Each
+The scene is SPlisHSPlasH's DoubleDamBreakMultiPhase as it ships (``--variant emitter``, the
+default: two fluids start as blocks, the third enters through an emitter) or its blocks variant
+(``--variant blocks``: the third fluid starts as a block): examples/double_dam_break_3d.toml or
+examples/double_dam_break_blocks_3d.toml for multisph (density contrast formulation) and
+shared/peers/scenes/DoubleDamBreakMultiPhase.json or ..._blocks.json for SPlisHSPlasH. Both
+fill the blocks with the same particles at the same positions (8,112 plus the emitted rows, or
+8,596). Particle-steps sum each step's particle count, as the counts grow with the emitter. Each
 simulator runs in its own process (so peak memory is its own); the rounds alternate the order of
 the two. Figures count fluid particles only and steps after the first; the load average of the
 machine is recorded before and after every run. The per-round figures and ratios go to
@@ -32,8 +35,14 @@ from dam_break_benchmark import PEERS, ROOT, ROWS, _child, peer_figures  # noqa:
 from splishsplash_runner import run_splishsplash  # noqa: E402
 
 QUIET = 0.1  # a run is "quiet" when other processes used under 10 % of the cores
-SCENE = ROOT / "examples" / "double_dam_break_3d.toml"
-PEER_SCENE = PEERS / "DoubleDamBreakMultiPhase_blocks.json"
+# variant: (multisph scene, SPlisHSPlasH scene)
+VARIANTS = {
+    "emitter": (ROOT / "examples" / "double_dam_break_3d.toml",
+                PEERS / "DoubleDamBreakMultiPhase.json"),
+    "blocks": (ROOT / "examples" / "double_dam_break_blocks_3d.toml",
+               PEERS / "DoubleDamBreakMultiPhase_blocks.json"),
+}
+SCENE, PEER_SCENE = VARIANTS["emitter"]
 
 EXTRA_ROWS = [
     ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
@@ -157,6 +166,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1,
                         help="alternate the two simulators this many times (the machine is "
                              "shared: each round gives a ratio, the median is reported)")
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="emitter",
+                        help="emitter: the scene as SPlisHSPlasH ships it (the third fluid "
+                             "enters through an emitter); blocks: the third fluid starts as a "
+                             "block")
     parser.add_argument("--skip-splash", action="store_true")
     parser.add_argument("--wait-quiet", type=float, default=0.0, metavar="SECONDS",
                         help="before each run wait up to this long for other processes to "
@@ -164,6 +177,8 @@ def main() -> None:
     parser.add_argument("--output", type=Path,
                         default=ROOT / "benchmarks" / "results" / "double_dam_break.json")
     args = parser.parse_args()
+    global SCENE, PEER_SCENE
+    SCENE, PEER_SCENE = VARIANTS[args.variant]
     wait = args.wait_quiet
     runners = [("multisph", lambda: _timed(wait, _child, SCENE, args.stop_at, args.max_steps))]
     if not args.skip_splash:
@@ -183,7 +198,7 @@ def main() -> None:
     load_end = os.getloadavg()
     ratios = [p[0]["particle_steps_per_s"] / p[1]["particle_steps_per_s"]
               for p in rounds if len(p) == 2 and p[1]["particle_steps_per_s"]]
-    print(f"\n# Double dam break (three fluids, blocks variant), to t = {args.stop_at} s"
+    print(f"\n# Double dam break (three fluids, {args.variant} variant), to t = {args.stop_at} s"
           f"{'' if args.max_steps is None else f' or {args.max_steps} steps'}; "
           f"{date.today()}, {platform.node()}, {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores; load average (1 min) {load_start[0]:.2f} at the start, "

@@ -317,6 +317,21 @@ def summarise(raw: dict[str, Any], notes: list[str]) -> dict[str, Any]:
     }
 
 
+def _link_resources(python: Path, notes: list[str]) -> None:
+    """SPlisHSPlasH loads resources (the emitter's boundary box, resources/emitter_boundary/
+    EmitterBox.obj) from next to the running executable's real path, which for a venv is the
+    base interpreter's folder, not the venv's bin/ where the wheel put them. Link them there
+    once if they are missing (scenes with emitters fail without them)."""
+    wheel = python.parent / "resources"
+    target = Path(os.path.realpath(python)).parent / "resources"
+    if wheel.is_dir() and not target.exists():
+        try:
+            target.symlink_to(wheel.resolve(), target_is_directory=True)
+            notes.append(f"linked SPlisHSPlasH's resources: {target} -> {wheel.resolve()}")
+        except OSError as exc:
+            notes.append(f"could not link SPlisHSPlasH's resources to {target}: {exc}")
+
+
 def run_splishsplash(
     scene_json: str | Path,
     stop_at: float,
@@ -377,6 +392,7 @@ def run_splishsplash(
     t_begin = time.perf_counter()
     python = ensure_venv()
     notes: list[str] = []
+    _link_resources(python, notes)
     env = dict(os.environ)
     preload = env.get("LD_PRELOAD")
     env["LD_PRELOAD"] = f"{GL_PRELOAD}:{preload}" if preload else GL_PRELOAD

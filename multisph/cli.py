@@ -163,6 +163,11 @@ def describe(scene: Scene) -> list[str]:
         lines.append(f"  {material['name']}: {int(count)} "
                      f"(rest density {material['density']:g} kg/m^3)")
     lines.append(f"boundary particles: {n_boundary}")
+    for e, spec in zip(sim.emitters, s["emitters"], strict=True):
+        until = "" if spec["end_time"] is None else f" to t = {spec['end_time']:g} s"
+        cap = "" if spec["max_particles"] is None else f", at most {spec['max_particles']}"
+        lines.append(f"emitter: {spec['material']}, {e.row.shape[0]} particles every "
+                     f"{e.period:.4g} s from t = {spec['start_time']:g} s{until}{cap}")
 
     # Initial time step: the simulation's own rule, for the initial speed plus one step of
     # gravity (the non-pressure accelerations other than gravity need neighbours).

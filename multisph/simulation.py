@@ -13,6 +13,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from multisph.boundary import build_boundary, sample_boundaries
+from multisph.emitters import build_emitters
 from multisph.kernels import KERNELS, kernel_value
 from multisph.multiphase import FORMULATIONS, SolverFields
 from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
@@ -94,6 +95,9 @@ class Simulation:
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
         self.tension = build_tension_models(s)
         self.shifting = SHIFTING_MODELS[s["shifting"]["method"]](s["shifting"])
+        self.emitters = build_emitters(s, self.particle_diameter, self.dim)
+        self.next_particle_id = self.state.count
+        self.emitted_count = 0
 
         self.time = 0.0
         self.step_count = 0
@@ -116,6 +120,7 @@ class Simulation:
         extent = float(np.max(self.domain_upper - self.domain_lower))
         g = float(np.linalg.norm(self.gravity))
         v0 = float(np.max(np.linalg.norm(self.state.velocity, axis=1))) if self.state.count else 0
+        v0 = max([v0] + [e.speed for e in self.emitters])
         return 20.0 * (np.sqrt(2.0 * g * extent) + v0) + 1.0
 
     def scratch(self, name: str, like: np.ndarray) -> np.ndarray:
@@ -211,8 +216,25 @@ class Simulation:
                                 self.wrap_lower, self.period)
             self._remove_escaped()
         self.time += dt
+        self._emit()
         self.step_count += 1
         self.prepare()
+
+    def _emit(self) -> None:
+        """Add the rows that the emitters owe by now (:mod:`multisph.emitters`)."""
+        for emitter in self.emitters:
+            position, velocity = emitter.due(self.time)
+            n = position.shape[0]
+            if n == 0:
+                continue
+            material = self.scene.settings["materials"][emitter.material]
+            rho0 = material["density"]
+            new = ParticleState.create(position, velocity, rho0 * self.particle_volume, rho0,
+                                       material["viscosity"], emitter.material, self.dtype)
+            new.particle_id[:] = np.arange(self.next_particle_id, self.next_particle_id + n)
+            self.next_particle_id += n
+            self.emitted_count += n
+            self.state.append(new)
 
     def _remove_escaped(self) -> None:
         pos = self.state.position
@@ -265,7 +287,9 @@ class Simulation:
 
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
-                "removed_count": self.removed_count}
+                "removed_count": self.removed_count, "emitted_count": self.emitted_count,
+                "next_particle_id": self.next_particle_id,
+                "emitters": [e.progress() for e in self.emitters]}
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
         self.state = ParticleState.from_arrays(arrays)
@@ -273,6 +297,10 @@ class Simulation:
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])
         self.removed_count = int(meta["removed_count"])
+        self.emitted_count = int(meta.get("emitted_count", 0))
+        self.next_particle_id = int(meta.get("next_particle_id", self.state.count))
+        for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
+            emitter.set_progress(progress)
         self._prepared = False
 
     def total_momentum(self) -> np.ndarray:

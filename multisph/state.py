@@ -99,6 +99,11 @@ class ParticleState:
         for f in fields(self):
             setattr(self, f.name, np.ascontiguousarray(getattr(self, f.name)[index]))
 
+    def append(self, other: ParticleState) -> None:
+        """Add the particles of ``other`` after these (emitters)."""
+        for f in fields(self):
+            setattr(self, f.name, np.concatenate([getattr(self, f.name), getattr(other, f.name)]))
+
     def nbytes(self) -> int:
         return sum(a.nbytes for a in self.arrays().values())
 

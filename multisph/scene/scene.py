@@ -145,6 +145,17 @@ BOUNDARY_KEYS = {
         "translation": ("vector", None, None),
     },
 }
+EMITTER_KEYS = {
+    "material": ("str", _REQUIRED, None),
+    "position": ("vector", _REQUIRED, None),  # centre of the emitting rectangle (3D) or line
+    "direction": ("vector", None, None),  # default +x; the rows move along it
+    "velocity": ("float", _REQUIRED, "positive"),  # speed of the emitted particles, m/s
+    "width": ("int", _REQUIRED, (1, 100_000)),  # particles across
+    "height": ("int", 1, (1, 100_000)),  # particles across the second axis (3D)
+    "start_time": ("float", 0.0, "non-negative"),
+    "end_time": ("float", None, "positive"),
+    "max_particles": ("int", None, (1, 2**31 - 1)),
+}
 BOUNDARY_COMMON = {
     "type": ("choice", _REQUIRED, ("box", "box_obstacle", "sphere", "mesh")),
     "layers": ("int", None, (1, 8)),  # default: 2 for boxes (lattice walls), 1 otherwise
@@ -153,7 +164,7 @@ BOUNDARY_COMMON = {
 SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "shifting",
             "boundary_handling",
             "multiphase", "surface_tension", "interfacial_tension", "materials", "interfaces",
-            "fluid_blocks", "boundaries", "output")
+            "fluid_blocks", "emitters", "boundaries", "output")
 
 
 def _fmt(value) -> str:
@@ -520,6 +531,27 @@ def validate(data: dict, source: str) -> dict:
         raise SceneError(f"{source}: the scene has no fluid particles: add a [[fluid_blocks]] "
                          "entry at least one particle spacing "
                          f"({2.0 * sim['particle_radius']}) wide on every axis")
+
+    out["emitters"] = []
+    emitters = data.get("emitters", [])
+    if not isinstance(emitters, list):
+        raise SceneError(f"{source}: [[emitters]] must be an array of tables")
+    for i, e in enumerate(emitters):
+        where = f"[[emitters]] #{i + 1}"
+        spec = v.section(where, e, EMITTER_KEYS)
+        if spec["material"] not in names:
+            v.fail(where, "material", spec["material"],
+                   "allowed values are " + ", ".join(repr(n) for n in names))
+        if spec["direction"] is None:
+            spec["direction"] = [1.0] + [0.0] * (dim - 1)
+        if math.hypot(*spec["direction"]) == 0.0:
+            v.fail(where, "direction", spec["direction"], "must not be the zero vector")
+        if dim == 2 and spec["height"] != 1:
+            v.fail(where, "height", spec["height"], "a 2D emitter is a line: height must be 1")
+        if spec["end_time"] is not None and spec["end_time"] <= spec["start_time"]:
+            v.fail(where, "end_time", spec["end_time"],
+                   f"must be later than start_time = {spec['start_time']}")
+        out["emitters"].append(spec)
 
     out["boundaries"] = []
     for i, b in enumerate(data.get("boundaries", [])):

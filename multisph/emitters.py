@@ -1,0 +1,77 @@
+"""Fluid emitters: rows of new particles entering through a rectangle (3D) or a line (2D), in the
+manner of SPlisHSPlasH's box emitter (its ``Emitters`` entries of type 0).
+
+An emitter at centre c with unit direction e, speed u and width x height particles places one
+row every d / u seconds (d the particle spacing) from ``start_time`` to ``end_time``, each
+particle with velocity u e, until ``max_particles`` would be exceeded (whole rows only). A row
+due at t_k but placed after the step that ends at t > t_k starts at c + u (t - t_k) e, where
+it would have flowed. The rows span the plane through c normal to e: in 3D, the height axis is
+the part of +y normal to e (of +x if e is along y) and the width axis is e x height, so an
+emitter along +x has its width along z and its height along y; in 2D the width axis is e
+turned by +90 degrees. Emitted particles have the scene's particle volume, so m = rho0 V as for
+every other particle. Nothing checks that the previous row has left: a blocked emitter overlaps
+its rows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Emitter:
+    """One ``[[emitters]]`` entry and its progress (next emission time, particles emitted)."""
+
+    def __init__(self, spec: dict, material: int, spacing: float, dim: int) -> None:
+        self.material = material
+        self.speed = float(spec["velocity"])
+        self.start_time = float(spec["start_time"])
+        self.end_time = spec["end_time"]
+        self.max_particles = spec["max_particles"]
+        e = np.asarray(spec["direction"], dtype=np.float64)
+        e /= np.linalg.norm(e)
+        self.direction = e
+        width, height = int(spec["width"]), int(spec["height"])
+        if dim == 2:
+            width_axis = np.array([-e[1], e[0]])
+            offsets = [(i - 0.5 * (width - 1)) * spacing * width_axis for i in range(width)]
+        else:
+            up = np.array([0.0, 1.0, 0.0])
+            if abs(e @ up) > 1.0 - 1e-9:
+                up = np.array([1.0, 0.0, 0.0])
+            height_axis = up - (up @ e) * e
+            height_axis /= np.linalg.norm(height_axis)
+            width_axis = np.cross(e, height_axis)
+            offsets = [(i - 0.5 * (width - 1)) * spacing * width_axis
+                       + (j - 0.5 * (height - 1)) * spacing * height_axis
+                       for i in range(width) for j in range(height)]
+        self.row = np.asarray(spec["position"], dtype=np.float64) + np.array(offsets)
+        self.period = spacing / self.speed
+        self.next_time = self.start_time
+        self.emitted = 0
+
+    def due(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and velocities of the rows due by ``time`` (none: empty arrays)."""
+        rows = []
+        n = self.row.shape[0]
+        while (self.next_time <= time + 1e-12
+               and (self.end_time is None or self.next_time <= self.end_time + 1e-12)
+               and (self.max_particles is None or self.emitted + n <= self.max_particles)):
+            rows.append(self.row + (self.speed * (time - self.next_time)) * self.direction)
+            self.emitted += n
+            self.next_time += self.period
+        if not rows:
+            empty = np.zeros((0, self.row.shape[1]))
+            return empty, empty
+        position = np.concatenate(rows)
+        return position, np.broadcast_to(self.speed * self.direction, position.shape).copy()
+
+    def progress(self) -> list[float]:
+        return [self.next_time, self.emitted]
+
+    def set_progress(self, progress: list[float]) -> None:
+        self.next_time, self.emitted = float(progress[0]), int(progress[1])
+
+
+def build_emitters(settings: dict, spacing: float, dim: int) -> list[Emitter]:
+    index = {m["name"]: i for i, m in enumerate(settings["materials"])}
+    return [Emitter(spec, index[spec["material"]], spacing, dim) for spec in settings["emitters"]]

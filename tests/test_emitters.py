@@ -1,0 +1,110 @@
+"""Emitters (multisph/emitters.py): rows of particles entering through a line (2D) or a
+rectangle (3D), as SPlisHSPlasH's box emitter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from multisph import Scene, Simulation
+from multisph.io.checkpoint import latest_checkpoint, load_checkpoint
+from multisph.runner import run_scene
+from multisph.scene import SceneError
+
+RADIUS = 0.01
+SPACING = 2.0 * RADIUS
+
+
+def jet_scene(gravity=(0.0, -9.81), boundaries=True, **emitter) -> dict:
+    spec = {"material": "oil", "position": [0.1, 0.5], "velocity": 1.0, "width": 5,
+            "end_time": 0.3, **emitter}
+    return {
+        "name": "jet",
+        "simulation": {"dimension": 2, "particle_radius": RADIUS, "gravity": list(gravity),
+                       "end_time": 0.2, "domain_min": [-0.2, -0.2], "domain_max": [2.0, 1.2]},
+        "output": {"fps": 50.0, "picture": False},
+        "materials": [{"name": "water", "density": 1000.0}, {"name": "oil", "density": 500.0}],
+        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [1.0, 0.1]}],
+        "emitters": [spec],
+        "boundaries": ([{"type": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]
+                       if boundaries else []),
+    }
+
+
+def test_rows_leave_the_emitter_ballistically_at_its_rate():
+    """No gravity: the emitted rows fly at the emitter's speed (a single-file strip is below
+    rest density, so DFSPH's compression-only pressure leaves it alone). Row k, due at
+    t_k = k d / u, is at x = x_e + u (t - t_k); one row of ``width`` particles per d / u."""
+    u = 1.0
+    sim = Simulation(Scene.from_dict(jet_scene(gravity=(0.0, 0.0), boundaries=False,
+                                               position=[1.2, 0.6], velocity=u)))
+    water = sim.state.count
+    sim.run_until(0.2)
+    period = SPACING / u
+    rows = int(np.floor(sim.time / period + 1e-9)) + 1
+    assert sim.emitted_count == 5 * rows == sim.state.count - water
+    oil = sim.state.material == 1
+    x = np.sort(np.unique(np.round(sim.state.position[oil, 0], 9)))[::-1]
+    expected = 1.2 + u * (sim.time - period * np.arange(rows))
+    np.testing.assert_allclose(x, expected, atol=1e-9)
+    np.testing.assert_allclose(sim.state.velocity[oil], [[u, 0.0]] * oil.sum(), atol=1e-9)
+    y = np.unique(np.round(sim.state.position[oil, 1], 9))
+    np.testing.assert_allclose(y, 0.6 + SPACING * (np.arange(5) - 2.0), atol=1e-9)
+    # each particle has the scene's volume: m = rho0 V
+    np.testing.assert_allclose(sim.state.mass[oil], 500.0 * sim.particle_volume)
+    assert len(np.unique(sim.state.particle_id)) == sim.state.count
+
+
+def test_end_time_and_max_particles_stop_the_emitter():
+    sim = Simulation(Scene.from_dict(jet_scene(end_time=0.05)))
+    sim.run_until(0.15)
+    assert sim.emitted_count == 5 * (int(0.05 / SPACING + 1e-9) + 1)  # rows at 0, 0.02, 0.04
+    sim = Simulation(Scene.from_dict(jet_scene(max_particles=12)))
+    sim.run_until(0.15)
+    assert sim.emitted_count == 10  # whole rows only: a third row would exceed 12
+
+
+def test_3d_emitter_spans_width_along_z_and_height_along_y():
+    """SPlisHSPlasH's convention for an emitter along +x: width along z, height along y."""
+    scene = Scene.from_dict({
+        "name": "jet3d",
+        "simulation": {"dimension": 3, "particle_radius": 0.025, "gravity": [0.0, 0.0, 0.0],
+                       "domain_min": [-1.0, -1.0, -1.0], "domain_max": [1.0, 1.0, 1.0]},
+        "materials": [{"name": "water", "density": 1000.0}],
+        "fluid_blocks": [{"material": "water", "min": [0.5, 0.5, 0.5], "max": [0.6, 0.6, 0.6]}],
+        "emitters": [{"material": "water", "position": [-0.2, 0.0, 0.0], "velocity": 2.0,
+                      "width": 8, "height": 3}],
+    })
+    sim = Simulation(scene)
+    first = sim.state.count
+    sim.step()
+    new = sim.state.position[first:]
+    assert new.shape[0] == 24
+    np.testing.assert_allclose(np.ptp(new[:, 2]), 7 * 0.05)
+    np.testing.assert_allclose(np.ptp(new[:, 1]), 2 * 0.05)
+    np.testing.assert_allclose(new.mean(axis=0)[1:], [0.0, 0.0], atol=1e-12)
+
+
+def test_resume_with_an_emitter_equals_an_uninterrupted_run(tmp_path):
+    full, split = tmp_path / "full", tmp_path / "split"
+    run_scene(Scene.from_dict(jet_scene()), full, until=0.2, progress=False)
+    run_scene(Scene.from_dict(jet_scene()), split, until=0.09, progress=False)
+    run_scene(Scene.from_dict(jet_scene()), split, until=0.2, resume=True, progress=False)
+    (a, meta_a), (b, meta_b) = (load_checkpoint(latest_checkpoint(d / "checkpoints"))
+                                for d in (full, split))
+    assert meta_a["emitters"] == meta_b["emitters"] and meta_a["emitted_count"] > 0
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+
+
+@pytest.mark.parametrize(("change", "expected"), [
+    ({"material": "air"}, "[[emitters]] #1 material = 'air': allowed values are 'water', 'oil'"),
+    ({"direction": [0.0, 0.0]}, "[[emitters]] #1 direction = [0.0, 0.0]: must not be the zero"),
+    ({"height": 3}, "[[emitters]] #1 height = 3: a 2D emitter is a line: height must be 1"),
+    ({"start_time": 0.5}, "[[emitters]] #1 end_time = 0.3: must be later than start_time"),
+    ({"velocity": 0.0}, "[[emitters]] #1 velocity = 0.0: must be greater than 0"),
+])
+def test_emitter_scene_errors_name_key_value_and_allowed(change, expected):
+    with pytest.raises(SceneError) as error:
+        Scene.from_dict(jet_scene(**change), source="jet.toml")
+    assert str(error.value).startswith("jet.toml: " + expected), str(error.value)
