@@ -36,7 +36,7 @@ CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 
 # Targets not reached, with the figures measured (2026-12-12, 3 s of settling; two repeated
-# runs gave the same figures). They are recorded as expected failures, not asserted. Checks that
+# runs in one checkout gave the same figures, a fresh clone differed at DFSPH 1:1000). They are recorded as expected failures, not asserted. Checks that
 # pass within 15 % of their limit are marked "borderline" the same way: Numba's parallel
 # reductions may sum in another order on another machine, and the settling flow is chaotic.
 #
@@ -50,6 +50,10 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     ("continuity", "dfsph", 100): "jump -13.8 %",
     ("continuity", "dfsph", 1000): "jump -17.4 %",
     ("density", "dfsph", 1000): "max 0.89 % (limit 1 %), borderline",
+    # chaotic at 1:1000: the same code gave 4.1 % and 1.4 cm/s here, 5.9 % and 5.4 cm/s in a
+    # fresh clone (a burst of the settling flow, as at 3.75 s in the README's time series)
+    ("profile", "dfsph", 1000): "band error 4.1 % in one run, 5.9 % in another (limit 5 %)",
+    ("speed", "dfsph", 1000): "1.4 cm/s in one run, 5.4 cm/s in another (limit 2.17)",
     ("speed", "iisph", 2): "2.07 cm/s (limit 2.17), borderline",
     ("speed", "iisph", 10): "2.02 cm/s, borderline",
     ("profile", "iisph", 10): "band error 4.3 % (limit 5 %), borderline",
