@@ -36,9 +36,10 @@ CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 
 # Targets not reached, with the figures measured (2026-12-12, 3 s of settling; two repeated
-# runs in one checkout gave the same figures, a fresh clone differed at DFSPH 1:1000). They are recorded as expected failures, not asserted. Checks that
-# pass within 15 % of their limit are marked "borderline" the same way: Numba's parallel
-# reductions may sum in another order on another machine, and the settling flow is chaotic.
+# runs in one checkout gave the same figures, a fresh clone differed at DFSPH 1:1000). They
+# are recorded as expected failures, not asserted. Checks that pass within 15 % of their limit
+# are marked "borderline" the same way: Numba's parallel reductions may sum in another order
+# in another build, and the settling flow is chaotic.
 #
 # Settling: the tanks start on lattices at rest density with no pressure, so the first steps
 # slosh (DFSPH 1:10: max speed 28 cm/s at 0.25 s, 3.1 at 1 s, 2.5 at 1.5 s, 1.8 at 3 s, 0.7 at
