@@ -39,10 +39,14 @@ def child(n: int, steps: int, warmup: int) -> dict:
     # iterations while the pressure field builds up): measure after it
     for _ in range(warmup):
         sim.step()
+    for key in sim.timings:
+        sim.timings[key] = 0.0
     start = time.perf_counter()
     for _ in range(steps):
         sim.step()
     seconds = time.perf_counter() - start
+    phase_ns = {f"{key}_ns_per_particle_step": 1e9 * value / (steps * sim.state.count)
+                for key, value in sim.timings.items()}
     count = sim.state.count
     own = (sim.state.nbytes() + sum(a.nbytes for a in vars(sim.fluid_neighbors).values())
            + sum(a.nbytes for a in vars(sim.boundary_neighbors).values())
@@ -58,6 +62,11 @@ def child(n: int, steps: int, warmup: int) -> dict:
         * 1024.0 / count,
         "array_bytes_per_particle": own / count,
         "pairs_per_particle": sim.fluid_neighbors.pair_count / count,
+        "boundary_pairs_per_particle": sim.boundary_neighbors.pair_count / count,
+        # the walls grow with the surface, the fluid with the volume: per fluid and boundary
+        # particle the cost shows the algorithm, per fluid particle also the geometry
+        "ns_per_total_particle_step": 1e9 * seconds / (steps * (count + sim.boundary.count)),
+        **phase_ns,
     }
 
 
@@ -79,14 +88,26 @@ def main() -> None:
         rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
         print(rows[-1], flush=True)
     base = rows[0]["ns_per_particle_step"]
-    print("| fluid particles | ms / step | ns / particle-step | relative | peak RSS MiB | "
+    total_base = rows[0]["ns_per_total_particle_step"]
+    print("| fluid particles | boundary particles | ms / step | ns / particle-step | relative | "
+          "ns / (fluid + boundary) particle-step | relative | peak RSS MiB | "
           "peak RSS B / particle | array B / particle |")
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['fluid_particles']:,} | {r['ms_per_step']:.0f} | "
+        print(f"| {r['fluid_particles']:,} | {r['boundary_particles']:,} | "
+              f"{r['ms_per_step']:.0f} | "
               f"{r['ns_per_particle_step']:.0f} | {r['ns_per_particle_step'] / base:.2f} | "
+              f"{r['ns_per_total_particle_step']:.0f} | "
+              f"{r['ns_per_total_particle_step'] / total_base:.2f} | "
               f"{r['peak_rss_mib']:.0f} | {r['peak_rss_bytes_per_particle']:.0f} | "
               f"{r['array_bytes_per_particle']:.0f} |")
+    print("\nns per fluid particle-step by phase:")
+    for r in rows:
+        print(f"  {r['fluid_particles']:,}: " + ", ".join(
+            f"{key.split('_ns_')[0]} {value:.0f}" for key, value in r.items()
+            if key.endswith("_ns_per_particle_step") and key != "ns_per_particle_step")
+            + f"; pairs per particle {r['pairs_per_particle']:.1f} fluid, "
+              f"{r['boundary_pairs_per_particle']:.1f} boundary")
 
 
 if __name__ == "__main__":
