@@ -183,13 +183,26 @@ def describe(scene: Scene) -> list[str]:
                  f"{math.floor(end_time * s['output']['fps'] + 1e-9) + 1} frames at "
                  f"{s['output']['fps']:g} fps")
 
-    # Memory: particle arrays plus CSR neighbour lists (an int32 index and a gradient per pair).
-    state_bytes = sim.state.nbytes()
+    # Memory: particle arrays plus CSR neighbour lists (an int32 index and a gradient per pair),
+    # for the particles of the blocks and those the emitters add by the end time.
+    emitted = 0
+    for e in sim.emitters:
+        stop = end_time if e.end_time is None else min(end_time, e.end_time)
+        rows = max(0, math.floor((stop - e.start_time) / e.period + 1e-9) + 1)
+        n = rows * e.row.shape[0]
+        if e.max_particles is not None:
+            n = min(n, e.max_particles // e.row.shape[0] * e.row.shape[0])
+        emitted += n
+    if emitted:
+        lines.append(f"emitted particles by the end time: {emitted} "
+                     f"({n_fluid + emitted} fluid particles then)")
+    state_bytes = sim.state.nbytes() * (n_fluid + emitted) / max(n_fluid, 1)
     boundary_bytes = sum(a.nbytes for a in vars(sim.boundary).values()
                          if isinstance(a, np.ndarray))
     per_particle = lattice_neighbors(dim, s["simulation"]["support_factor"])
-    pairs = n_fluid * per_particle + n_boundary * per_particle / 2.0  # walls: half-space of fluid
-    neighbor_bytes = pairs * (4 + itemsize * dim) + 2 * 8 * (n_fluid + 1)
+    n_total = n_fluid + emitted
+    pairs = n_total * per_particle + n_boundary * per_particle / 2.0  # walls: half-space of fluid
+    neighbor_bytes = pairs * (4 + itemsize * dim) + 2 * 8 * (n_total + 1)
     total = state_bytes + boundary_bytes + neighbor_bytes
     lines.append(f"memory estimate: {_bytes(total)} (fluid state {_bytes(state_bytes)}, "
                  f"boundary {_bytes(boundary_bytes)}, neighbour lists {_bytes(neighbor_bytes)} "

@@ -108,3 +108,27 @@ def test_emitter_scene_errors_name_key_value_and_allowed(change, expected):
     with pytest.raises(SceneError) as error:
         Scene.from_dict(jet_scene(**change), source="jet.toml")
     assert str(error.value).startswith("jet.toml: " + expected), str(error.value)
+
+
+def test_info_lists_the_emitter_and_its_particles(tmp_path, capsys):
+    """``multisph info``: the emitter, and the particles it adds by the end time (jet scene:
+    end time 0.2 s, a row of 5 every 0.02 s from t = 0: 11 rows)."""
+    import json
+
+    from multisph import cli
+
+    scene_toml = tmp_path / "jet.toml"
+    data = jet_scene()
+    lines = [f'name = "{data["name"]}"']
+    for section in ("simulation", "output"):
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in data[section].items()]
+    for array in ("materials", "fluid_blocks", "emitters", "boundaries"):
+        for item in data[array]:
+            lines.append(f"[[{array}]]")
+            lines += [f"{k} = {json.dumps(v)}" for k, v in item.items()]
+    scene_toml.write_text("\n".join(lines) + "\n")  # JSON literals are TOML literals here
+    assert cli.main(["info", str(scene_toml)]) == 0
+    out = capsys.readouterr().out
+    assert "emitter: oil, 5 particles every 0.02 s from t = 0 s to t = 0.3 s" in out
+    assert "emitted particles by the end time: 55 (305 fluid particles then)" in out
