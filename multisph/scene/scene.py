@@ -425,6 +425,14 @@ def _whole_spacings(length: float, spacing: float) -> bool:
     return abs(cells - round(cells)) <= 1e-6 * max(1.0, cells)
 
 
+def _array_of_tables(data: dict, key: str, source: str) -> list:
+    """``[[key]]`` entries of a scene (none: an empty list)."""
+    items = data.get(key, [])
+    if not isinstance(items, list):
+        raise SceneError(f"{source}: [[{key}]] must be an array of tables")
+    return items
+
+
 def validate(data: dict, source: str) -> dict:
     """Check every key of a scene dict and fill defaults; raise :class:`SceneError`."""
     if not isinstance(data, dict):
@@ -498,10 +506,7 @@ def validate(data: dict, source: str) -> dict:
                                            data.get("interfacial_tension", {}),
                                            INTERFACIAL_TENSION_KEYS)
     out["interfaces"] = []
-    interfaces = data.get("interfaces", [])
-    if not isinstance(interfaces, list):
-        raise SceneError(f"{source}: [[interfaces]] must be an array of tables")
-    for i, entry in enumerate(interfaces):
+    for i, entry in enumerate(_array_of_tables(data, "interfaces", source)):
         where = f"[[interfaces]] #{i + 1}"
         spec = v.section(where, entry, INTERFACE_KEYS)
         pair = spec["materials"]
@@ -533,10 +538,7 @@ def validate(data: dict, source: str) -> dict:
                          f"({2.0 * sim['particle_radius']}) wide on every axis")
 
     out["emitters"] = []
-    emitters = data.get("emitters", [])
-    if not isinstance(emitters, list):
-        raise SceneError(f"{source}: [[emitters]] must be an array of tables")
-    for i, e in enumerate(emitters):
+    for i, e in enumerate(_array_of_tables(data, "emitters", source)):
         where = f"[[emitters]] #{i + 1}"
         spec = v.section(where, e, EMITTER_KEYS)
         if spec["material"] not in names:
