@@ -42,7 +42,6 @@ VARIANTS = {
     "blocks": (ROOT / "examples" / "double_dam_break_blocks_3d.toml",
                PEERS / "DoubleDamBreakMultiPhase_blocks.json"),
 }
-SCENE, PEER_SCENE = VARIANTS["emitter"]
 
 EXTRA_ROWS = [
     ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
@@ -95,9 +94,9 @@ def wait_for_quiet(max_wait_s: float, threshold: float = 0.1, window_s: float = 
     return time.perf_counter() - start
 
 
-def _peer(stop_at: float, max_steps: int | None) -> dict:
+def _peer(peer_scene: Path, stop_at: float, max_steps: int | None) -> dict:
     """SPlisHSPlasH's figures under the names of dam_break_benchmark.run_multisph."""
-    return peer_figures(run_splishsplash(PEER_SCENE, stop_at, max_steps))
+    return peer_figures(run_splishsplash(peer_scene, stop_at, max_steps))
 
 
 def _derived(r: dict) -> dict:
@@ -177,13 +176,12 @@ def main() -> None:
     parser.add_argument("--output", type=Path,
                         default=ROOT / "benchmarks" / "results" / "double_dam_break.json")
     args = parser.parse_args()
-    global SCENE, PEER_SCENE
-    SCENE, PEER_SCENE = VARIANTS[args.variant]
+    scene, peer_scene = VARIANTS[args.variant]
     wait = args.wait_quiet
-    runners = [("multisph", lambda: _timed(wait, _child, SCENE, args.stop_at, args.max_steps))]
+    runners = [("multisph", lambda: _timed(wait, _child, scene, args.stop_at, args.max_steps))]
     if not args.skip_splash:
         runners.append(("SPlisHSPlasH",
-                        lambda: _timed(wait, _peer, args.stop_at, args.max_steps)))
+                        lambda: _timed(wait, _peer, peer_scene, args.stop_at, args.max_steps)))
     load_start = os.getloadavg()
     rounds = []
     for i in range(args.repeat):
@@ -229,7 +227,7 @@ def main() -> None:
               + f"; median {float(np.median(to_end)):.3f}")
     args.output.parent.mkdir(exist_ok=True)
     args.output.write_text(json.dumps({
-        "scene": str(SCENE.relative_to(ROOT)), "peer_scene": str(PEER_SCENE),
+        "scene": str(scene.relative_to(ROOT)), "peer_scene": str(peer_scene),
         "stop_at": args.stop_at, "max_steps": args.max_steps, "date": str(date.today()),
         "cpu_count": os.cpu_count(), "load_start": load_start, "load_end": load_end,
         "quiet_share": QUIET, "ratios": ratios,

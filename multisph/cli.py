@@ -185,14 +185,7 @@ def describe(scene: Scene) -> list[str]:
 
     # Memory: particle arrays plus CSR neighbour lists (an int32 index and a gradient per pair),
     # for the particles of the blocks and those the emitters add by the end time.
-    emitted = 0
-    for e in sim.emitters:
-        stop = end_time if e.end_time is None else min(end_time, e.end_time)
-        rows = max(0, math.floor((stop - e.start_time) / e.period + 1e-9) + 1)
-        n = rows * e.row.shape[0]
-        if e.max_particles is not None:
-            n = min(n, e.max_particles // e.row.shape[0] * e.row.shape[0])
-        emitted += n
+    emitted = sum(e.total_by(end_time) for e in sim.emitters)
     if emitted:
         lines.append(f"emitted particles by the end time: {emitted} "
                      f"({n_fluid + emitted} fluid particles then)")

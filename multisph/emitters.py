@@ -15,14 +15,20 @@ its rows.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 class Emitter:
     """One ``[[emitters]]`` entry and its progress (next emission time, particles emitted)."""
 
-    def __init__(self, spec: dict, material: int, spacing: float, dim: int) -> None:
+    def __init__(self, spec: dict, material: int, rest_density: float, viscosity: float,
+                 volume: float, spacing: float, dim: int) -> None:
         self.material = material
+        self.rest_density = rest_density
+        self.viscosity = viscosity  # kinematic, m^2/s
+        self.mass = rest_density * volume  # m = rho0 V, as every particle
         self.speed = float(spec["velocity"])
         self.start_time = float(spec["start_time"])
         self.end_time = spec["end_time"]
@@ -65,6 +71,17 @@ class Emitter:
         position = np.concatenate(rows)
         return position, np.broadcast_to(self.speed * self.direction, position.shape).copy()
 
+    def total_by(self, time: float) -> int:
+        """Particles emitted from the start up to ``time`` (the rule of :meth:`due`)."""
+        stop = time if self.end_time is None else min(time, self.end_time)
+        if stop < self.start_time - 1e-12:
+            return 0
+        row = self.row.shape[0]
+        rows = math.floor((stop - self.start_time) / self.period + 1e-9) + 1
+        if self.max_particles is not None:
+            rows = min(rows, self.max_particles // row)
+        return rows * row
+
     def progress(self) -> list[float]:
         return [self.next_time, self.emitted]
 
@@ -72,6 +89,13 @@ class Emitter:
         self.next_time, self.emitted = float(progress[0]), int(progress[1])
 
 
-def build_emitters(settings: dict, spacing: float, dim: int) -> list[Emitter]:
+def build_emitters(settings: dict, spacing: float, volume: float, dim: int) -> list[Emitter]:
+    """The scene's emitters; ``volume`` is the particle volume V of every fluid particle."""
     index = {m["name"]: i for i, m in enumerate(settings["materials"])}
-    return [Emitter(spec, index[spec["material"]], spacing, dim) for spec in settings["emitters"]]
+    emitters = []
+    for spec in settings["emitters"]:
+        i = index[spec["material"]]
+        material = settings["materials"][i]
+        emitters.append(Emitter(spec, i, material["density"], material["viscosity"], volume,
+                                spacing, dim))
+    return emitters

@@ -80,10 +80,9 @@ class Simulation:
         self.grid = make_grid(lower, upper, self.support_radius, periodic)
         self.period = self.grid.period.astype(self.dtype)
         self.wrap_lower = self.grid.lower.astype(self.dtype)
-        for k in range(self.dim):  # jittered or shifted starts: every particle in its period
-            if periodic[k]:
-                x = self.state.position[:, k]
-                x -= self.period[k] * np.floor((x - self.wrap_lower[k]) / self.period[k])
+        # jittered starts: every particle into its period (the position update's wrap, dt = 0)
+        integrate_positions(self.state.position, self.state.velocity, self.dtype(0.0),
+                            self.wrap_lower, self.period)
 
         self.boundary = build_boundary(samples, s["boundary_handling"]["method"], self.grid,
                                        self.kernel_kind, self.particle_volume, self.dtype)
@@ -95,9 +94,9 @@ class Simulation:
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
         self.tension = build_tension_models(s)
         self.shifting = SHIFTING_MODELS[s["shifting"]["method"]](s["shifting"])
-        self.emitters = build_emitters(s, self.particle_diameter, self.dim)
-        self.next_particle_id = self.state.count
-        self.emitted_count = 0
+        self.emitters = build_emitters(s, self.particle_diameter, self.particle_volume,
+                                       self.dim)
+        self._block_count = self.state.count  # ids 0..n-1; emitted particles follow
 
         self.time = 0.0
         self.step_count = 0
@@ -220,20 +219,21 @@ class Simulation:
         self.step_count += 1
         self.prepare()
 
+    @property
+    def emitted_count(self) -> int:
+        """Particles added by the emitters so far."""
+        return sum(e.emitted for e in self.emitters)
+
     def _emit(self) -> None:
         """Add the rows that the emitters owe by now (:mod:`multisph.emitters`)."""
         for emitter in self.emitters:
+            first_id = self._block_count + self.emitted_count
             position, velocity = emitter.due(self.time)
-            n = position.shape[0]
-            if n == 0:
+            if position.shape[0] == 0:
                 continue
-            material = self.scene.settings["materials"][emitter.material]
-            rho0 = material["density"]
-            new = ParticleState.create(position, velocity, rho0 * self.particle_volume, rho0,
-                                       material["viscosity"], emitter.material, self.dtype)
-            new.particle_id[:] = np.arange(self.next_particle_id, self.next_particle_id + n)
-            self.next_particle_id += n
-            self.emitted_count += n
+            new = ParticleState.create(position, velocity, emitter.mass, emitter.rest_density,
+                                       emitter.viscosity, emitter.material, self.dtype)
+            new.particle_id += first_id
             self.state.append(new)
 
     def _remove_escaped(self) -> None:
@@ -287,8 +287,7 @@ class Simulation:
 
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
-                "removed_count": self.removed_count, "emitted_count": self.emitted_count,
-                "next_particle_id": self.next_particle_id,
+                "removed_count": self.removed_count,
                 "emitters": [e.progress() for e in self.emitters]}
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
@@ -297,8 +296,6 @@ class Simulation:
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])
         self.removed_count = int(meta["removed_count"])
-        self.emitted_count = int(meta.get("emitted_count", 0))
-        self.next_particle_id = int(meta.get("next_particle_id", self.state.count))
         for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
             emitter.set_progress(progress)
         self._prepared = False

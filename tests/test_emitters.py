@@ -92,7 +92,7 @@ def test_resume_with_an_emitter_equals_an_uninterrupted_run(tmp_path):
     run_scene(Scene.from_dict(jet_scene()), split, until=0.2, resume=True, progress=False)
     (a, meta_a), (b, meta_b) = (load_checkpoint(latest_checkpoint(d / "checkpoints"))
                                 for d in (full, split))
-    assert meta_a["emitters"] == meta_b["emitters"] and meta_a["emitted_count"] > 0
+    assert meta_a["emitters"] == meta_b["emitters"] and meta_a["emitters"][0][1] > 0
     for name in a:
         assert np.array_equal(a[name], b[name]), name
 
@@ -113,22 +113,21 @@ def test_emitter_scene_errors_name_key_value_and_allowed(change, expected):
 def test_info_lists_the_emitter_and_its_particles(tmp_path, capsys):
     """``multisph info``: the emitter, and the particles it adds by the end time (jet scene:
     end time 0.2 s, a row of 5 every 0.02 s from t = 0: 11 rows)."""
-    import json
+    from test_cli import to_toml
 
     from multisph import cli
 
     scene_toml = tmp_path / "jet.toml"
-    data = jet_scene()
-    lines = [f'name = "{data["name"]}"']
-    for section in ("simulation", "output"):
-        lines.append(f"[{section}]")
-        lines += [f"{k} = {json.dumps(v)}" for k, v in data[section].items()]
-    for array in ("materials", "fluid_blocks", "emitters", "boundaries"):
-        for item in data[array]:
-            lines.append(f"[[{array}]]")
-            lines += [f"{k} = {json.dumps(v)}" for k, v in item.items()]
-    scene_toml.write_text("\n".join(lines) + "\n")  # JSON literals are TOML literals here
+    scene_toml.write_text(to_toml(jet_scene()), encoding="utf-8")
     assert cli.main(["info", str(scene_toml)]) == 0
     out = capsys.readouterr().out
     assert "emitter: oil, 5 particles every 0.02 s from t = 0 s to t = 0.3 s" in out
     assert "emitted particles by the end time: 55 (305 fluid particles then)" in out
+
+
+def test_total_by_agrees_with_the_emission():
+    """The count ``info`` reports is the count the run emits (end time, cap, start time)."""
+    for change in ({}, {"end_time": 0.05}, {"max_particles": 12}, {"start_time": 0.1}):
+        sim = Simulation(Scene.from_dict(jet_scene(**change)))
+        sim.run_until(0.15)
+        assert sim.emitted_count == sim.emitters[0].total_by(sim.time), change

@@ -121,23 +121,23 @@ class DFSPH(PressureSolver):
         if use_density:
             source += f.density - f.rest
         enclosed = sim.boundary.position.shape[0] == 0 and all(sim.periodic[:sim.dim])
-        if enclosed:
-            source -= source.mean()
+
+        def project(a):  # P: onto zero mean where the constant is a null vector, else identity
+            return a - a.mean() if enclosed else a
+
+        source = project(source)
         inverse_rest = 1.0 / f.rest.astype(np.float64)
         residual = source / dt**2
         error = float(np.mean(np.abs(source) * inverse_rest))
         k = np.zeros(n)
-        z = s.dfsph_factor * residual
-        if enclosed:
-            z -= z.mean()
+        z = project(s.dfsph_factor * residual)
         direction = z.copy()
         rz = float(residual @ z)
         iterations = 0
         while ((error > tolerance or iterations < min_iterations)
                and iterations < self.max_iterations and rz > 0.0):
-            m_direction = operator(direction.astype(s.density.dtype)).astype(np.float64)
-            if enclosed:
-                m_direction -= m_direction.mean()  # P M P with P the zero-mean projection
+            m_direction = project(operator(direction.astype(s.density.dtype))
+                                  .astype(np.float64))  # P M P
             curvature = float(direction @ m_direction)
             if curvature <= 0.0:
                 break
@@ -145,9 +145,7 @@ class DFSPH(PressureSolver):
             k += step * direction
             residual -= step * m_direction
             error = float(np.mean(np.abs(residual) * dt**2 * inverse_rest))
-            z = s.dfsph_factor * residual
-            if enclosed:
-                z -= z.mean()
+            z = project(s.dfsph_factor * residual)
             rz_next = float(residual @ z)
             direction = z + (rz_next / rz) * direction
             rz = rz_next

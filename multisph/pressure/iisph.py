@@ -73,8 +73,7 @@ class IISPH(DFSPH):
     name = "iisph"
 
     def __init__(self, settings: dict) -> None:
-        settings = {"relaxation": 0.5, **{k: v for k, v in settings.items() if v is not None}}
-        super().__init__(settings)
+        super().__init__({**settings, "relaxation": settings.get("relaxation") or 0.5})
         self.divergence_solver = False
 
     def _solve_pressure(self, sim, dt: float) -> tuple[int, float]:

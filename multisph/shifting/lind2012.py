@@ -33,39 +33,61 @@ from multisph.shifting.base import ShiftingModel
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def fickian_shift(velocity, weight, density, rest, f_start, f_index, f_grad, b_volume, b_start,
-                  b_index, b_grad, diffusion, max_shift, threshold, shift):
-    """delta r_i = -A h |v_i| dt grad C_i for interior particles (Lind et al. 2012, eq. 20-22);
-    ``diffusion`` = A h dt, ``max_shift`` bounds |delta r_i|."""
+                  b_index, b_grad, diffusion, max_shift, threshold, correct, shift, change):
+    """delta r_i = -A h |v_i| dt grad C_i for interior particles (Lind et al. 2012, eq. 20-22;
+    ``diffusion`` = A h dt, |delta r_i| at most ``max_shift``) and, with ``correct``, the velocity
+    change dv_i = (grad v)_i . delta r_i (eq. 24) in ``change``.
+
+    One neighbour loop gathers grad C_i = sum_j V_j grad W_ij (+ walls) and the velocity
+    gradient (grad v)_i = sum_j V_j (v_j - v_i) (x) grad W_ij, V_j = w_j / rho_j (m_j / rho_j, or
+    1 / delta_j with density contrast). Particles below the free-surface threshold get no shift
+    and no change. Axes beyond ``dim`` carry zeros.
+    """
     n, dim = velocity.shape
     for i in nb.prange(n):
-        g0 = 0.0
-        g1 = 0.0
-        g2 = 0.0
-        if density[i] >= threshold * rest[i]:
-            for s in range(f_start[i], f_start[i + 1]):
-                j = f_index[s]
-                v = weight[j] / density[j]  # V_j = m_j / rho_j, or 1 / delta_j (contrast)
-                g0 += v * f_grad[s, 0]
-                if dim > 1:
-                    g1 += v * f_grad[s, 1]
-                if dim > 2:
-                    g2 += v * f_grad[s, 2]
-            for s in range(b_start[i], b_start[i + 1]):
-                v = b_volume[b_index[s]]
-                g0 += v * b_grad[s, 0]
-                if dim > 1:
-                    g1 += v * b_grad[s, 1]
-                if dim > 2:
-                    g2 += v * b_grad[s, 2]
-        speed2 = velocity[i, 0] * velocity[i, 0]
-        if dim > 1:
-            speed2 += velocity[i, 1] * velocity[i, 1]
-        if dim > 2:
-            speed2 += velocity[i, 2] * velocity[i, 2]
-        c = -diffusion * np.sqrt(speed2)
-        d0 = c * g0
-        d1 = c * g1
-        d2 = c * g2
+        for k in range(dim):
+            shift[i, k] = 0.0
+            change[i, k] = 0.0
+        if density[i] < threshold * rest[i]:
+            continue
+        vi0 = velocity[i, 0]
+        vi1 = velocity[i, 1] if dim > 1 else 0.0
+        vi2 = velocity[i, 2] if dim > 2 else 0.0
+        c0 = c1 = c2 = 0.0  # grad C
+        g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0  # grad v, g_ab = d v_a / d x_b
+        for s in range(f_start[i], f_start[i + 1]):
+            j = f_index[s]
+            v = weight[j] / density[j]
+            w0 = v * f_grad[s, 0]
+            w1 = v * f_grad[s, 1] if dim > 1 else 0.0
+            w2 = v * f_grad[s, 2] if dim > 2 else 0.0
+            c0 += w0
+            c1 += w1
+            c2 += w2
+            if correct:
+                u0 = velocity[j, 0] - vi0
+                u1 = velocity[j, 1] - vi1 if dim > 1 else 0.0
+                u2 = velocity[j, 2] - vi2 if dim > 2 else 0.0
+                g00 += u0 * w0
+                g01 += u0 * w1
+                g02 += u0 * w2
+                g10 += u1 * w0
+                g11 += u1 * w1
+                g12 += u1 * w2
+                g20 += u2 * w0
+                g21 += u2 * w1
+                g22 += u2 * w2
+        for s in range(b_start[i], b_start[i + 1]):
+            v = b_volume[b_index[s]]
+            c0 += v * b_grad[s, 0]
+            if dim > 1:
+                c1 += v * b_grad[s, 1]
+            if dim > 2:
+                c2 += v * b_grad[s, 2]
+        scale = -diffusion * np.sqrt(vi0 * vi0 + vi1 * vi1 + vi2 * vi2)
+        d0 = scale * c0
+        d1 = scale * c1
+        d2 = scale * c2
         length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         if length > max_shift:
             f = max_shift / length
@@ -73,39 +95,13 @@ def fickian_shift(velocity, weight, density, rest, f_start, f_index, f_grad, b_v
             d1 *= f
             d2 *= f
         shift[i, 0] = d0
+        change[i, 0] = g00 * d0 + g01 * d1 + g02 * d2
         if dim > 1:
             shift[i, 1] = d1
+            change[i, 1] = g10 * d0 + g11 * d1 + g12 * d2
         if dim > 2:
             shift[i, 2] = d2
-
-
-@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def taylor_velocity_change(velocity, weight, density, f_start, f_index, f_grad, shift, out):
-    """dv_i = (grad v)_i . delta r_i, (grad v)_i = sum_j V_j (v_j - v_i) (x) grad W_ij (Lind et
-    al. 2012, eq. 24)."""
-    n, dim = velocity.shape
-    for i in nb.prange(n):
-        dv0 = 0.0
-        dv1 = 0.0
-        dv2 = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
-            j = f_index[s]
-            dot = f_grad[s, 0] * shift[i, 0]
-            if dim > 1:
-                dot += f_grad[s, 1] * shift[i, 1]
-            if dim > 2:
-                dot += f_grad[s, 2] * shift[i, 2]
-            c = weight[j] / density[j] * dot
-            dv0 += c * (velocity[j, 0] - velocity[i, 0])
-            if dim > 1:
-                dv1 += c * (velocity[j, 1] - velocity[i, 1])
-            if dim > 2:
-                dv2 += c * (velocity[j, 2] - velocity[i, 2])
-        out[i, 0] = dv0
-        if dim > 1:
-            out[i, 1] = dv1
-        if dim > 2:
-            out[i, 2] = dv2
+            change[i, 2] = g20 * d0 + g21 * d1 + g22 * d2
 
 
 class Lind2012(ShiftingModel):
@@ -125,14 +121,11 @@ class Lind2012(ShiftingModel):
         s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
                            sim.fields)
         delta = sim.scratch("shift", s.position)
+        change = sim.scratch("shift_velocity", s.velocity)
         diffusion = self.coefficient * sim.smoothing_length * dt
         fickian_shift(s.velocity, f.weight, f.density, f.rest, fl.start, fl.index, fl.gradient,
                       b.volume, bl.start, bl.index, bl.gradient, sim.dtype(diffusion),
                       sim.dtype(self.max_shift * sim.particle_diameter), sim.dtype(self.threshold),
-                      delta)
-        if self.velocity_correction:
-            change = sim.scratch("shift_velocity", s.velocity)
-            taylor_velocity_change(s.velocity, f.weight, f.density, fl.start, fl.index,
-                                   fl.gradient, delta, change)
-            s.velocity += change
+                      self.velocity_correction, delta, change)
+        s.velocity += change
         s.position += delta
