@@ -33,14 +33,14 @@ def summation_density(mass, rest_density, fluid_kernel_sum, boundary_kernel_sum,
 
 
 @nb.njit(cache=True, parallel=True)
-def boundary_volumes(b_position, start, index, h, kind, period, volume):
+def boundary_volumes(b_position, start, end, index, h, kind, period, volume):
     """V_b = 1 / sum_k W_bk over boundary neighbours k including b (Akinci 2012 eq. 4)."""
     n, dim = b_position.shape
     sigma = kernel_normalisation(h, kind, dim)
     w0 = kernel_value_normalised(0.0, h, sigma, kind)
     for b in nb.prange(n):
         total = w0
-        for s in range(start[b], start[b + 1]):
+        for s in range(start[b], end[b]):
             c = index[s]
             r2 = 0.0
             for k in range(dim):
@@ -58,8 +58,8 @@ BOUNDARY_PRESSURE_FACTOR = 1.0
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def dfsph_factor(mass, rest_density, scale, f_start, f_index, f_grad, b_volume, b_start, b_index,
-                 b_grad, factor):
+def dfsph_factor(mass, rest_density, scale, f_start, f_end, f_index, f_grad, b_volume, b_start,
+                 b_end, b_index, b_grad, factor):
     """alpha_i = 1 / (s_i (G_f + c G_b) . (G_f + G_b) + m_i sum_j s_j m_j |grad W_ij|^2).
 
     Bender & Koschier 2017, eq. 11 (the DFSPH factor, here without the 1/rho_i of their kappa,
@@ -81,7 +81,7 @@ def dfsph_factor(mass, rest_density, scale, f_start, f_index, f_grad, b_volume, 
         b1 = 0.0
         b2 = 0.0
         squares = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             m = mass[j]
             gx = f_grad[s, 0]
@@ -96,7 +96,7 @@ def dfsph_factor(mass, rest_density, scale, f_start, f_index, f_grad, b_volume, 
                 g2 += m * gz
                 sq += gz * gz
             squares += scale[j] * m * sq
-        for s in range(b_start[i], b_start[i + 1]):
+        for s in range(b_start[i], b_end[i]):
             m = rest_density[i] * b_volume[b_index[s]]
             b0 += m * b_grad[s, 0]
             if dim > 1:
@@ -110,8 +110,8 @@ def dfsph_factor(mass, rest_density, scale, f_start, f_index, f_grad, b_volume, 
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad, b_volume, b_start,
-                    b_index, b_grad):
+def _density_change(i, velocity, mass, rest_density, f_start, f_end, f_index, f_grad, b_volume,
+                    b_start, b_end, b_index, b_grad):
     """D rho_i / Dt = sum_j m_j (v_i - v_j) . grad W_ij + sum_b rho0_i V_b v_i . grad W_ib."""
     dim = velocity.shape[1]
     # components spelled out: a loop over a run-time dim is not unrolled and costs ~2x here
@@ -119,7 +119,7 @@ def _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad, b
     v1 = velocity[i, 1] if dim > 1 else 0.0
     v2 = velocity[i, 2] if dim > 2 else 0.0
     change = 0.0
-    for s in range(f_start[i], f_start[i + 1]):
+    for s in range(f_start[i], f_end[i]):
         j = f_index[s]
         dot = (v0 - velocity[j, 0]) * f_grad[s, 0]
         if dim > 1:
@@ -128,7 +128,7 @@ def _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad, b
             dot += (v2 - velocity[j, 2]) * f_grad[s, 2]
         change += mass[j] * dot
     boundary = 0.0
-    for s in range(b_start[i], b_start[i + 1]):
+    for s in range(b_start[i], b_end[i]):
         dot = v0 * b_grad[s, 0]
         if dim > 1:
             dot += v1 * b_grad[s, 1]
@@ -139,18 +139,19 @@ def _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad, b
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def density_change(velocity, mass, rest_density, f_start, f_index, f_grad, b_volume, b_start,
-                   b_index, b_grad, out):
+def density_change(velocity, mass, rest_density, f_start, f_end, f_index, f_grad, b_volume,
+                   b_start, b_end, b_index, b_grad, out):
     """Continuity equation D rho / Dt (tutorial eq. 23) for every particle."""
     for i in nb.prange(velocity.shape[0]):
-        out[i] = _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad,
-                                 b_volume, b_start, b_index, b_grad)
+        out[i] = _density_change(i, velocity, mass, rest_density, f_start, f_end, f_index, f_grad,
+                                 b_volume, b_start, b_end, b_index, b_grad)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def dfsph_stiffness(
-    velocity, density, mass, rest_density, factor, f_start, f_index, f_grad, b_volume, b_start,
-    b_index, b_grad, dt, use_density, clamp_negative, min_neighbors, relaxation, stiffness,
+    velocity, density, mass, rest_density, factor, f_start, f_end, f_index, f_grad, b_volume,
+    b_start, b_end, b_index, b_grad, dt, use_density, clamp_negative, min_neighbors, relaxation,
+    stiffness,
 ):
     """One DFSPH source evaluation; returns the mean relative error.
 
@@ -165,13 +166,13 @@ def dfsph_stiffness(
     error = 0.0
     scale = relaxation / (dt * dt)
     for i in nb.prange(n):
-        change = _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad,
-                                 b_volume, b_start, b_index, b_grad)
+        change = _density_change(i, velocity, mass, rest_density, f_start, f_end, f_index, f_grad,
+                                 b_volume, b_start, b_end, b_index, b_grad)
         if use_density:
             source = density[i] + dt * change - rest_density[i]
         else:
             source = dt * change
-            if f_start[i + 1] - f_start[i] + b_start[i + 1] - b_start[i] < min_neighbors:
+            if f_end[i] - f_start[i] + b_end[i] - b_start[i] < min_neighbors:
                 source = 0.0
         if clamp_negative and source < 0.0:
             source = 0.0
@@ -182,8 +183,8 @@ def dfsph_stiffness(
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def add_pressure_acceleration(
-    stiffness, mass, rest_density, force_scale, f_start, f_index, f_grad, b_volume, b_start,
-    b_index, b_grad, scale, out,
+    stiffness, mass, rest_density, force_scale, f_start, f_end, f_index, f_grad, b_volume, b_start,
+    b_end, b_index, b_grad, scale, out,
 ):
     """out_i -= scale s_i (sum_j m_j (k_i + k_j) grad W_ij + c sum_b rho0_i V_b k_i grad W_ib).
 
@@ -198,7 +199,7 @@ def add_pressure_acceleration(
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             c = mass[j] * (ki + stiffness[j])
             a0 += c * f_grad[s, 0]
@@ -207,7 +208,7 @@ def add_pressure_acceleration(
             if dim > 2:
                 a2 += c * f_grad[s, 2]
         cb = BOUNDARY_PRESSURE_FACTOR * rest_density[i] * ki
-        for s in range(b_start[i], b_start[i + 1]):
+        for s in range(b_start[i], b_end[i]):
             c = cb * b_volume[b_index[s]]
             a0 += c * b_grad[s, 0]
             if dim > 1:

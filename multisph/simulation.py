@@ -145,6 +145,8 @@ class Simulation:
             _, cell_start, order = build_cells(pos, self.grid)
             if self.step_count % self.sort_interval == 0:
                 self.state.take(order)  # memory order follows the grid: cache-friendly passes
+                self._fluid_pairs.reorder(order)  # last neighbour counts, for a one-pass list
+                self._boundary_pairs.reorder(order)
                 order = np.arange(self.state.count, dtype=np.int32)
                 pos = self.state.position
             # the kernel sums of the summation density come with the lists; the lists' storage
@@ -158,6 +160,13 @@ class Simulation:
                                                      self.kernel_kind, exclude_self=False,
                                                      weights=self.boundary.volume,
                                                      buffers=self._boundary_pairs)
+
+    def pair_arrays(self) -> tuple:
+        """The fluid and boundary neighbour lists as the passes over pairs take them:
+        (f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad)."""
+        fl, bl = self.fluid_neighbors, self.boundary_neighbors
+        return (fl.start, fl.end, fl.index, fl.gradient, self.boundary.volume, bl.start, bl.end,
+                bl.index, bl.gradient)
 
     def compute_density(self) -> SolverFields:
         """Densities from the kernel sums of the current neighbour lists, as the multiphase

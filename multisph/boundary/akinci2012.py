@@ -20,6 +20,6 @@ def compute_boundary_volumes(positions: np.ndarray, grid: Grid, kernel_kind: int
         return volume
     _, cell_start, order = build_cells(positions, grid)
     pairs = find_neighbors(positions, positions, grid, cell_start, order, kernel_kind, True)
-    boundary_volumes(positions, pairs.start, pairs.index, grid.support_radius, kernel_kind,
-                     grid.period, volume)
+    boundary_volumes(positions, pairs.start, pairs.end, pairs.index, grid.support_radius,
+                     kernel_kind, grid.period, volume)
     return volume

@@ -252,29 +252,88 @@ CANDIDATES = 1024
 
 
 @nb.njit(cache=True, inline="always")
-def _open_cell_range(x, y, z, dim, lower, inverse_cell_size, dims):
-    """Cell coordinates of a point and its z-range of neighbour cells."""
+def _open_cells(x, y, z, dim, lower, inverse_cell_size, dims, cell_start):
+    """Neighbour-cell ranges of a point: x range, y range, z range, and the candidate count."""
     c0 = _axis_cell(x, lower[0], inverse_cell_size[0], dims[0])
     c1 = _axis_cell(y, lower[1], inverse_cell_size[1], dims[1])
     c2 = _axis_cell(z, lower[2], inverse_cell_size[2], dims[2]) if dim == 3 else 0
-    return c0, c1, max(c2 - 1, 0), min(c2 + 2, dims[2])
+    x_lo, x_hi = max(c0 - 1, 0), min(c0 + 2, dims[0])
+    y_lo, y_hi = max(c1 - 1, 0), min(c1 + 2, dims[1])
+    z_lo, z_hi = max(c2 - 1, 0), min(c2 + 2, dims[2])
+    total = 0
+    for n0 in range(x_lo, x_hi):
+        for n1 in range(y_lo, y_hi):
+            column = (n0 * dims[1] + n1) * dims[2]
+            total += cell_start[column + z_hi] - cell_start[column + z_lo]
+    return x_lo, x_hi, y_lo, y_hi, z_lo, z_hi, total
+
+
+@nb.njit(cache=True, inline="always")
+def _open_select(i, xi, yi, zi, dim, source, dims, cell_start, order, h2, exclude_self, cells,
+                 out):
+    """Write the neighbours of i to ``out`` (sized for every candidate); returns their count.
+
+    No branch per candidate: every candidate is written and the write position advances only
+    for those within the support (about 15 % of them, in no predictable order). Against a
+    branch per candidate this halved the selection's cost (benchmark dam break, 60 k
+    particles: list fill 34 to 29 ms).
+    """
+    x_lo, x_hi, y_lo, y_hi, z_lo, z_hi = cells
+    count = 0
+    for n0 in range(x_lo, x_hi):
+        for n1 in range(y_lo, y_hi):
+            column = (n0 * dims[1] + n1) * dims[2]
+            for s in range(cell_start[column + z_lo], cell_start[column + z_hi]):
+                j = order[s]
+                dx = xi - source[j, 0]
+                dy = yi - source[j, 1]
+                dz = zi - source[j, 2] if dim == 3 else dx * 0
+                out[count] = j
+                count += (dx * dx + dy * dy + dz * dz < h2) & ((not exclude_self) | (j != i))
+    return count
+
+
+@nb.njit(cache=True, inline="always")
+def _open_write(xi, yi, zi, dim, source, h, sigma, kind, weights, selected, count, slot, index,
+                gradient):
+    """Store ``count`` selected neighbours from ``slot`` on, with their kernel gradients;
+    returns sum_j weights_j W_ij (0 without weights)."""
+    weighted = 0.0
+    for k in range(count):
+        j = selected[k]
+        s = slot + k
+        dx = xi - source[j, 0]
+        dy = yi - source[j, 1]
+        dz = zi - source[j, 2] if dim == 3 else dx * 0
+        r = np.sqrt(dx * dx + dy * dy + dz * dz)
+        factor = kernel_gradient_factor_normalised(r, h, sigma, kind)
+        index[s] = j
+        gradient[s, 0] = factor * dx
+        gradient[s, 1] = factor * dy
+        if dim == 3:
+            gradient[s, 2] = factor * dz
+        if weights.shape[0] > 0:
+            weighted += weights[j] * kernel_value_normalised(r, h, sigma, kind)
+    return weighted
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order, h, kind,
-               exclude_self, weights, start, index, gradient, kernel_sum, fill):
+               exclude_self, weights, block_offset, start, end, index, gradient, kernel_sum,
+               counts, mode):
     """:func:`_neighbor_pass` for grids without periodic axes, about 4x faster.
 
     Cells are numbered with z fastest, so the three z-neighbours of a cell column are one
     contiguous range of ``order``: 9 ranges per particle instead of 27 cells (a 2D grid has one
     cell along z). Distances are computed in the positions' precision.
 
-    The fill selects neighbours without a branch: every candidate is written to a small
-    buffer and the write position advances only for those within the support (about 15 % of
-    the candidates, in no predictable order); kernel gradients are then computed for the
-    selected ones only. This halved the selection's cost against a branch per candidate
-    (benchmark dam break, 60 k particles: 33 to 28 ms per fill). Particles with more
-    candidates than the buffer holds (degenerate inputs) take the branching path.
+    ``mode`` 0 counts the neighbours into ``counts``. Mode 1 writes them from ``start[i]`` on
+    (offsets from the counts). Mode 2 writes them in one pass, without counts: the particles
+    of work item b (``FILL_BLOCK`` consecutive ones) fill ``block_offset[b]:block_offset[b + 1]``
+    (capacities from the previous list) one after the other, so rows are contiguous within an
+    item and a gap may follow its last row; ``end[i]`` closes row i. An item whose rows do not
+    fit writes none and flags its first particle's count as -1 (the caller then builds the
+    list with modes 0 and 1). Modes 1 and 2 set ``end``.
     """
     dim = query.shape[1]
     h2 = h * h
@@ -283,77 +342,35 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
     n = query.shape[0]
     blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
     for block in nb.prange(blocks):
-        candidates = np.empty(CANDIDATES if fill else 0, dtype=np.int32)
-        for i in range(block * FILL_BLOCK, min(n, (block + 1) * FILL_BLOCK)):
+        buffer = np.empty(CANDIDATES, dtype=np.int32)
+        first = block * FILL_BLOCK
+        last = min(n, first + FILL_BLOCK)
+        slot = block_offset[block] if mode == 2 else 0
+        limit = block_offset[block + 1] if mode == 2 else 0
+        for i in range(first, last):
             xi = query[i, 0]
             yi = query[i, 1]
             zi = query[i, 2] if dim == 3 else query[i, 0] * 0
-            c0, c1, z_lo, z_hi = _open_cell_range(xi, yi, zi, dim, lower, inverse_cell_size,
-                                                  dims)
-            total = 0
-            if fill:
-                for n0 in range(max(c0 - 1, 0), min(c0 + 2, dims[0])):
-                    for n1 in range(max(c1 - 1, 0), min(c1 + 2, dims[1])):
-                        column = (n0 * dims[1] + n1) * dims[2]
-                        total += cell_start[column + z_hi] - cell_start[column + z_lo]
-            count = 0
-            slot = start[i] if fill else 0
-            x_lo, x_hi = max(c0 - 1, 0), min(c0 + 2, dims[0])
-            y_lo, y_hi = max(c1 - 1, 0), min(c1 + 2, dims[1])
-            if not fill:
-                for n0 in range(x_lo, x_hi):
-                    for n1 in range(y_lo, y_hi):
-                        column = (n0 * dims[1] + n1) * dims[2]
-                        for s in range(cell_start[column + z_lo], cell_start[column + z_hi]):
-                            j = order[s]
-                            dx = xi - source[j, 0]
-                            dy = yi - source[j, 1]
-                            dz = zi - source[j, 2] if dim == 3 else dx * 0
-                            count += (dx * dx + dy * dy + dz * dz < h2) & (
-                                (not exclude_self) | (j != i))
-                index[i] = count
+            x_lo, x_hi, y_lo, y_hi, z_lo, z_hi, total = _open_cells(
+                xi, yi, zi, dim, lower, inverse_cell_size, dims, cell_start)
+            cells = (x_lo, x_hi, y_lo, y_hi, z_lo, z_hi)
+            selected = buffer if total <= CANDIDATES else np.empty(total, dtype=np.int32)
+            count = _open_select(i, xi, yi, zi, dim, source, dims, cell_start, order, h2,
+                                 exclude_self, cells, selected)
+            if mode == 0:
+                counts[i] = count
                 continue
-            if total <= CANDIDATES:
-                for n0 in range(x_lo, x_hi):
-                    for n1 in range(y_lo, y_hi):
-                        column = (n0 * dims[1] + n1) * dims[2]
-                        for s in range(cell_start[column + z_lo], cell_start[column + z_hi]):
-                            j = order[s]
-                            dx = xi - source[j, 0]
-                            dy = yi - source[j, 1]
-                            dz = zi - source[j, 2] if dim == 3 else dx * 0
-                            candidates[count] = j
-                            count += (dx * dx + dy * dy + dz * dz < h2) & (
-                                (not exclude_self) | (j != i))
-                for k in range(count):
-                    index[slot + k] = candidates[k]
-            else:
-                for n0 in range(x_lo, x_hi):
-                    for n1 in range(y_lo, y_hi):
-                        column = (n0 * dims[1] + n1) * dims[2]
-                        for s in range(cell_start[column + z_lo], cell_start[column + z_hi]):
-                            j = order[s]
-                            dx = xi - source[j, 0]
-                            dy = yi - source[j, 1]
-                            dz = zi - source[j, 2] if dim == 3 else dx * 0
-                            if dx * dx + dy * dy + dz * dz < h2 and (not exclude_self
-                                                                     or j != i):
-                                index[slot + count] = j
-                                count += 1
-            weighted = 0.0
-            for s in range(start[i], start[i] + count):
-                j = index[s]
-                dx = xi - source[j, 0]
-                dy = yi - source[j, 1]
-                dz = zi - source[j, 2] if dim == 3 else dx * 0
-                r = np.sqrt(dx * dx + dy * dy + dz * dz)
-                factor = kernel_gradient_factor_normalised(r, h, sigma, kind)
-                gradient[s, 0] = factor * dx
-                gradient[s, 1] = factor * dy
-                if dim == 3:
-                    gradient[s, 2] = factor * dz
-                if use_weights:
-                    weighted += weights[j] * kernel_value_normalised(r, h, sigma, kind)
+            if mode == 1:
+                slot = start[i]
+            elif slot + count > limit:
+                counts[first] = -1
+                break
+            weighted = _open_write(xi, yi, zi, dim, source, h, sigma, kind, weights, selected,
+                                   count, slot, index, gradient)
+            if mode == 2:
+                start[i] = slot
+            slot += count
+            end[i] = slot
             if use_weights:
                 kernel_sum[i] = weighted
 
@@ -362,12 +379,16 @@ class PairBuffers:
     """Storage reused by successive neighbour lists of the same particle set.
 
     A fresh 26 MB list every step costs about 7 ms of page faults at 60 k particles; the
-    buffers grow (with 10 % headroom) only when a list outgrows them.
+    buffers grow (with 10 % headroom) only when a list outgrows them. They also keep every
+    particle's neighbour count of the last list, from which the next list is built in one
+    pass (:func:`_open_pass`, mode 2); :meth:`reorder` carries the counts along when the
+    particles are reordered.
     """
 
     def __init__(self) -> None:
         self._index = np.empty(0, dtype=np.int32)
         self._gradient: np.ndarray | None = None
+        self.counts: np.ndarray | None = None  # (n,) neighbours of every particle, last list
 
     def get(self, pairs: int, dim: int, dtype) -> tuple[np.ndarray, np.ndarray]:
         g = self._gradient
@@ -378,26 +399,74 @@ class PairBuffers:
             self._gradient = g = np.empty((capacity, dim), dtype=dtype)
         return self._index[:pairs], g[:pairs]
 
+    def reorder(self, order: np.ndarray) -> None:
+        """The particles were reordered by ``order`` (new i is old order[i])."""
+        if self.counts is not None and self.counts.shape[0] == order.shape[0]:
+            self.counts = self.counts[order]
+        else:
+            self.counts = None
+
+    def block_capacities(self, n: int) -> np.ndarray | None:
+        """Offsets of the work items' ranges for a one-pass fill, or None without counts.
+
+        Each item gets its particles' last counts plus 5 % and 32 pairs: in a time step a
+        particle moves at most 0.4 particle diameters, and the neighbours of 64 particles
+        change by far less than that margin.
+        """
+        if self.counts is None or self.counts.shape[0] != n:
+            return None
+        blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
+        padded = np.zeros(blocks * FILL_BLOCK, dtype=np.int64)
+        padded[:n] = self.counts
+        per_block = padded.reshape(blocks, FILL_BLOCK).sum(axis=1)
+        offsets = np.zeros(blocks + 1, dtype=np.int64)
+        np.cumsum(per_block + per_block // 20 + 32, out=offsets[1:])
+        return offsets
+
 
 @dataclass
 class NeighborList:
-    """Neighbours of every query particle in compressed sparse rows.
+    """Neighbours of every query particle in (possibly gapped) compressed sparse rows.
 
-    The neighbours of query particle i are ``index[start[i]:start[i + 1]]`` and the kernel
-    gradients grad_i W(x_i - x_j) of those pairs are the matching rows of ``gradient``.
+    The neighbours of query particle i are ``index[start[i]:end[i]]`` and the kernel gradients
+    grad_i W(x_i - x_j) of those pairs are the matching rows of ``gradient``. Rows follow one
+    another in particle order; a list built in one pass leaves gaps after some rows (entries
+    of ``index`` and ``gradient`` outside every row are unused), so passes over pairs loop
+    from ``start[i]`` to ``end[i]``, never to ``start[i + 1]``. ``start[n]`` is the end of the
+    storage used.
     """
 
     start: np.ndarray  # (n + 1,) int64
-    index: np.ndarray  # (pairs,) int32
-    gradient: np.ndarray  # (pairs, dim)
+    end: np.ndarray  # (n,) int64
+    index: np.ndarray  # (storage,) int32
+    gradient: np.ndarray  # (storage, dim)
     kernel_sum: np.ndarray | None = None  # (n,) sum_j weights_j W_ij, if weights were given
 
     @property
     def pair_count(self) -> int:
-        return int(self.index.shape[0])
+        return int(self.counts().sum())
 
     def counts(self) -> np.ndarray:
-        return np.diff(self.start)
+        return self.end - self.start[:-1]
+
+    def used(self) -> np.ndarray:
+        """Storage positions of all listed pairs, row after row."""
+        counts = self.counts()
+        first = np.repeat(self.start[:-1] - np.concatenate(([0], np.cumsum(counts)[:-1])),
+                          counts)
+        return first + np.arange(int(counts.sum()), dtype=np.int64)
+
+    def pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All pairs as flat arrays: (query particle, neighbour, kernel gradient)."""
+        used = self.used()
+        rows = np.repeat(np.arange(self.end.shape[0]), self.counts())
+        return rows, self.index[used].astype(np.int64), self.gradient[used]
+
+    def neighbors_of(self, i: int) -> np.ndarray:
+        return self.index[self.start[i]:self.end[i]]
+
+    def gradients_of(self, i: int) -> np.ndarray:
+        return self.gradient[self.start[i]:self.end[i]]
 
 
 def find_neighbors(
@@ -417,16 +486,21 @@ def find_neighbors(
     ``exclude_self`` (query and source are the same set) a particle is not its own neighbour.
     With ``weights`` (one per source particle) the list also carries
     ``kernel_sum[i] = sum_j weights[j] W_ij`` over the listed pairs. With ``buffers`` the
-    list's arrays are views into them (valid until the next list built with the same buffers).
+    list's arrays are views into them (valid until the next list built with the same buffers),
+    and once the buffers know the last list's counts the list is built in one pass over the
+    candidates instead of two (a count and a fill), with gaps between rows.
     """
     nq = query.shape[0]
     dim = grid.dim
     h = query.dtype.type(grid.support_radius)  # distances in the positions' precision
     counts = np.zeros(nq, dtype=np.int32)
     start = np.zeros(nq + 1, dtype=np.int64)
+    end = np.zeros(nq, dtype=np.int64)
     kernel_sum = None if weights is None else np.zeros(nq, dtype=query.dtype)
     if nq == 0 or source.shape[0] == 0:
-        return NeighborList(start, np.empty(0, dtype=np.int32),
+        if buffers is not None:
+            buffers.counts = None
+        return NeighborList(start, end, np.empty(0, dtype=np.int32),
                             np.empty((0, dim), dtype=query.dtype), kernel_sum)
     if weights is None:
         weights = np.empty(0, dtype=query.dtype)
@@ -434,24 +508,44 @@ def find_neighbors(
     else:
         kernel_sum_out = kernel_sum
     if np.any(grid.period > 0.0) or dim == 1:
-        npass = _neighbor_pass
         args = (grid.lower, grid.inverse_cell_size, grid.dims, grid.period, grid.offset_low,
                 grid.offset_high, cell_start, order, float(h), kernel_kind, exclude_self,
                 weights)
-    else:
-        # cells in float64, exactly as build_cells computes them, or a particle near a cell
-        # face could be looked up one cell away from where it was stored
-        npass = _open_pass
-        args = (grid.lower, grid.inverse_cell_size, grid.dims, cell_start, order, h,
-                kernel_kind, exclude_self, weights)
+        no_gradient = np.empty((0, dim), dtype=query.dtype)
+        _neighbor_pass(query, source, *args, start, counts, no_gradient, kernel_sum_out, False)
+        np.cumsum(counts, out=start[1:])
+        index, gradient = _storage(int(start[-1]), dim, query.dtype, buffers)
+        _neighbor_pass(query, source, *args, start, index, gradient, kernel_sum_out, True)
+        end[:] = start[1:]
+        if buffers is not None:
+            buffers.counts = counts
+        return NeighborList(start, end, index, gradient, kernel_sum)
+    # cells in float64, exactly as build_cells computes them, or a particle near a cell face
+    # could be looked up one cell away from where it was stored
+    args = (grid.lower, grid.inverse_cell_size, grid.dims, cell_start, order, h, kernel_kind,
+            exclude_self, weights)
+    offsets = buffers.block_capacities(nq) if buffers is not None else None
+    if offsets is not None:
+        index, gradient = _storage(int(offsets[-1]), dim, query.dtype, buffers)
+        _open_pass(query, source, *args, offsets, start, end, index, gradient, kernel_sum_out,
+                   counts, 2)
+        if not np.any(counts[::FILL_BLOCK] < 0):
+            start[nq] = offsets[-1]
+            buffers.counts = (end - start[:-1]).astype(np.int32)
+            return NeighborList(start, end, index, gradient, kernel_sum)
     no_gradient = np.empty((0, dim), dtype=query.dtype)
-    npass(query, source, *args, start, counts, no_gradient, kernel_sum_out, False)
+    _open_pass(query, source, *args, start, start, end, counts, no_gradient, kernel_sum_out,
+               counts, 0)
     np.cumsum(counts, out=start[1:])
-    pairs = int(start[-1])
+    index, gradient = _storage(int(start[-1]), dim, query.dtype, buffers)
+    _open_pass(query, source, *args, start, start, end, index, gradient, kernel_sum_out,
+               counts, 1)
     if buffers is not None:
-        index, gradient = buffers.get(pairs, dim, query.dtype)
-    else:
-        index = np.empty(pairs, dtype=np.int32)
-        gradient = np.empty((pairs, dim), dtype=query.dtype)
-    npass(query, source, *args, start, index, gradient, kernel_sum_out, True)
-    return NeighborList(start, index, gradient, kernel_sum)
+        buffers.counts = counts
+    return NeighborList(start, end, index, gradient, kernel_sum)
+
+
+def _storage(pairs: int, dim: int, dtype, buffers: PairBuffers | None):
+    if buffers is not None:
+        return buffers.get(pairs, dim, dtype)
+    return np.empty(pairs, dtype=np.int32), np.empty((pairs, dim), dtype=dtype)

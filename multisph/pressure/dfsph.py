@@ -39,17 +39,16 @@ class DFSPH(PressureSolver):
 
     def prepare(self, sim) -> None:
         f = sim.compute_density()
-        s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
-        dfsph_factor(f.weight, f.rest, f.scale, fl.start, fl.index, fl.gradient, b.volume,
-                     bl.start, bl.index, bl.gradient, s.dfsph_factor)
+        s = sim.state
+        dfsph_factor(f.weight, f.rest, f.scale, *sim.pair_arrays(), s.dfsph_factor)
 
     def _solve(self, sim, dt: float, use_density: bool) -> tuple[int, float]:
         """Iterate until the mean error is below tolerance; returns (iterations, error)."""
-        s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+        s = sim.state
         f = sim.fields
         total = s.density_stiffness if use_density else s.divergence_stiffness
         k = sim.scratch("dfsph_stiffness", total)
-        pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
+        pairs = sim.pair_arrays()
         if self.warm_start:
             # Half of the last step's stiffness, as in SPlisHSPlasH: a full warm start cannot be
             # undone by the compression-only (clamped) source at a free surface.
@@ -102,9 +101,9 @@ class DFSPH(PressureSolver):
         pressure is defined up to a constant, and the solver removes density deviations from
         the mean.
         """
-        s, fl, bl, b = sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
+        s = sim.state
         f = sim.fields
-        pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
+        pairs = sim.pair_arrays()
         n = s.count
         velocity_change = sim.scratch("cg_velocity", s.velocity)
         change = sim.scratch("cg_change", s.density)

@@ -36,9 +36,9 @@ from multisph.pressure.dfsph import DFSPH
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def iisph_jacobi_update(velocity, density, mass, rest_density, factor, f_start, f_index, f_grad,
-                        b_volume, b_start, b_index, b_grad, dt, clamp_negative, relaxation,
-                        stiffness, change):
+def iisph_jacobi_update(velocity, density, mass, rest_density, factor, f_start, f_end, f_index,
+                        f_grad, b_volume, b_start, b_end, b_index, b_grad, dt, clamp_negative,
+                        relaxation, stiffness, change):
     """One relaxed Jacobi sweep of IISPH (Ihmsen et al. 2014, eq. 13-14) in k = p / rho^2.
 
     The residual rho0_i - rho_i^l with rho_i^l = rho_i + dt D rho_i / Dt of the current
@@ -50,8 +50,8 @@ def iisph_jacobi_update(velocity, density, mass, rest_density, factor, f_start, 
     error = 0.0
     scale = relaxation / (dt * dt)
     for i in nb.prange(n):
-        rate = _density_change(i, velocity, mass, rest_density, f_start, f_index, f_grad,
-                               b_volume, b_start, b_index, b_grad)
+        rate = _density_change(i, velocity, mass, rest_density, f_start, f_end, f_index, f_grad,
+                               b_volume, b_start, b_end, b_index, b_grad)
         compression = density[i] + dt * rate - rest_density[i]  # rho_i^l - rho0_i
         k = stiffness[i] + compression * factor[i] * scale
         if clamp_negative:
@@ -77,9 +77,8 @@ class IISPH(DFSPH):
         self.divergence_solver = False
 
     def _solve_pressure(self, sim, dt: float) -> tuple[int, float]:
-        s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
-                           sim.fields)
-        pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
+        s, f = sim.state, sim.fields
+        pairs = sim.pair_arrays()
         k = s.density_stiffness
         if self.warm_start:
             k *= 0.5  # p_i^0 = 0.5 p_i(t - dt), Ihmsen et al. 2014 sec. 3.3

@@ -82,9 +82,8 @@ class WCSPH(PressureSolver):
         with sim.timer("other"):
             sim.non_pressure_acceleration()
         with sim.timer("pressure"):
-            fl, bl, b, f = sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary, sim.fields
-            add_pressure_acceleration(self._k, f.weight, f.rest, f.scale, fl.start, fl.index,
-                                      fl.gradient, b.volume, bl.start, bl.index, bl.gradient,
+            f = sim.fields
+            add_pressure_acceleration(self._k, f.weight, f.rest, f.scale, *sim.pair_arrays(),
                                       1.0, s.acceleration)
         with sim.timer("other"):
             dt = sim.choose_time_step()

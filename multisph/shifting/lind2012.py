@@ -32,8 +32,9 @@ from multisph.shifting.base import ShiftingModel
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def fickian_shift(velocity, weight, density, rest, f_start, f_index, f_grad, b_volume, b_start,
-                  b_index, b_grad, diffusion, max_shift, threshold, correct, shift, change):
+def fickian_shift(velocity, weight, density, rest, f_start, f_end, f_index, f_grad, b_volume,
+                  b_start, b_end, b_index, b_grad, diffusion, max_shift, threshold, correct, shift,
+                  change):
     """delta r_i = -A h |v_i| dt grad C_i for interior particles (Lind et al. 2012, eq. 20-22;
     ``diffusion`` = A h dt, |delta r_i| at most ``max_shift``) and, with ``correct``, the velocity
     change dv_i = (grad v)_i . delta r_i (eq. 24) in ``change``.
@@ -55,7 +56,7 @@ def fickian_shift(velocity, weight, density, rest, f_start, f_index, f_grad, b_v
         vi2 = velocity[i, 2] if dim > 2 else 0.0
         c0 = c1 = c2 = 0.0  # grad C
         g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0  # grad v, g_ab = d v_a / d x_b
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             v = weight[j] / density[j]
             w0 = v * f_grad[s, 0]
@@ -77,7 +78,7 @@ def fickian_shift(velocity, weight, density, rest, f_start, f_index, f_grad, b_v
                 g20 += u2 * w0
                 g21 += u2 * w1
                 g22 += u2 * w2
-        for s in range(b_start[i], b_start[i + 1]):
+        for s in range(b_start[i], b_end[i]):
             v = b_volume[b_index[s]]
             c0 += v * b_grad[s, 0]
             if dim > 1:
@@ -118,13 +119,12 @@ class Lind2012(ShiftingModel):
         self.velocity_correction = bool(settings.get("velocity_correction", True))
 
     def shift(self, sim, dt: float) -> None:
-        s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
-                           sim.fields)
+        s, f = sim.state, sim.fields
         delta = sim.scratch("shift", s.position)
         change = sim.scratch("shift_velocity", s.velocity)
         diffusion = self.coefficient * sim.smoothing_length * dt
-        fickian_shift(s.velocity, f.weight, f.density, f.rest, fl.start, fl.index, fl.gradient,
-                      b.volume, bl.start, bl.index, bl.gradient, sim.dtype(diffusion),
+        fickian_shift(s.velocity, f.weight, f.density, f.rest, *sim.pair_arrays(),
+                      sim.dtype(diffusion),
                       sim.dtype(self.max_shift * sim.particle_diameter), sim.dtype(self.threshold),
                       self.velocity_correction, delta, change)
         s.velocity += change

@@ -72,7 +72,7 @@ def cohesion_spline(r, h, normalisation):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def akinci_normals(mass, density, material, gamma, f_start, f_index, f_grad, h, normal):
+def akinci_normals(mass, density, material, gamma, f_start, f_end, f_index, f_grad, h, normal):
     """n_i = h sum_j (m_j / rho_j) grad_i W_ij over the neighbours of i's material (Akinci et al.
     2013); 0 for materials without surface tension."""
     n = f_start.shape[0] - 1
@@ -83,7 +83,7 @@ def akinci_normals(mass, density, material, gamma, f_start, f_index, f_grad, h, 
         n1 = 0.0
         n2 = 0.0
         if gamma[mi] > 0.0:
-            for s in range(f_start[i], f_start[i + 1]):
+            for s in range(f_start[i], f_end[i]):
                 j = f_index[s]
                 if material[j] != mi:
                     continue
@@ -102,7 +102,7 @@ def akinci_normals(mass, density, material, gamma, f_start, f_index, f_grad, h, 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def akinci_acceleration(position, mass, density, rest_density, material, gamma, normal, f_start,
-                        f_index, h, normalisation, period, out):
+                        f_end, f_index, h, normalisation, period, out):
     """a_i += sum_j K_ij (-gamma m_j C(r_ij) x_ij / r_ij - gamma (n_i - n_j)),
     K_ij = 2 rho0 / (rho_i + rho_j), over neighbours j of i's material (Akinci et al. 2013,
     the pair force divided by m_i); ``normalisation`` is the constant of C (with its 1 / pi h^k)."""
@@ -119,7 +119,7 @@ def akinci_acceleration(position, mass, density, rest_density, material, gamma, 
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             if material[j] != mi:
                 continue
@@ -179,9 +179,11 @@ class Akinci2013(TensionModel):
         h = sim.support_radius
         gamma = self.gamma.astype(s.density.dtype)
         normal = sim.scratch("akinci_normal", s.acceleration)
-        akinci_normals(s.mass, s.density, s.material, gamma, fl.start, fl.index, fl.gradient, h,
+        akinci_normals(s.mass, s.density, s.material, gamma, fl.start, fl.end, fl.index,
+                       fl.gradient, h,
                        normal)
         akinci_acceleration(s.position, s.mass, s.density, s.rest_density, s.material, gamma,
-                            normal, fl.start, fl.index, h, cohesion_normalisation(h, sim.dim),
+                            normal, fl.start, fl.end, fl.index, h, cohesion_normalisation(h,
+                            sim.dim),
                             sim.period, s.acceleration)
         self.normal = normal

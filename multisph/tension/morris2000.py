@@ -73,7 +73,7 @@ from multisph.tension.base import TensionModel
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def smoothed_colour(position, mass, density, material, phase_a, phase_b, f_start, f_index, h,
+def smoothed_colour(position, mass, density, material, phase_a, phase_b, f_start, f_end, f_index, h,
                     kind, period, colour):
     """c~_i = sum_j V_j c_j W_ij / sum_j V_j W_ij over i and its neighbours of the pair (a, b),
     c = 1 on ``phase_a`` and 0 on ``phase_b``, V_j = m_j / rho_j (the smoothed colour of
@@ -89,7 +89,7 @@ def smoothed_colour(position, mass, density, material, phase_a, phase_b, f_start
         v = mass[i] / density[i] * w0
         den = v
         num = v if mi == phase_a else 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             mj = material[j]
             if mj != phase_a and mj != phase_b:
@@ -106,8 +106,8 @@ def smoothed_colour(position, mass, density, material, phase_a, phase_b, f_start
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def colour_normals(mass, density, material, phase_a, phase_b, colour, f_start, f_index, f_grad,
-                   threshold, normal, unit, reliable):
+def colour_normals(mass, density, material, phase_a, phase_b, colour, f_start, f_end, f_index,
+                   f_grad, threshold, normal, unit, reliable):
     """n_i = sum_j (m_j / rho_j) (c_j - c_i) grad_i W_ij over the neighbours of the pair (a, b)
     (Morris 2000, with the smoothed ``colour``); n^_i = n_i / |n_i| where |n_i| > ``threshold``
     (``reliable``), else 0. Particles of other phases get n = 0; as neighbours they add nothing,
@@ -121,7 +121,7 @@ def colour_normals(mass, density, material, phase_a, phase_b, colour, f_start, f
         n2 = 0.0
         if mi == phase_a or mi == phase_b:
             ci = colour[i]
-            for s in range(f_start[i], f_start[i + 1]):
+            for s in range(f_start[i], f_end[i]):
                 j = f_index[s]
                 mj = material[j]
                 if mj != phase_a and mj != phase_b:
@@ -152,8 +152,8 @@ def colour_normals(mass, density, material, phase_a, phase_b, colour, f_start, f
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def csf_acceleration(position, mass, density, normal, unit, reliable, f_start, f_index, f_grad,
-                     sigma, period, curvature, out):
+def csf_acceleration(position, mass, density, normal, unit, reliable, f_start, f_end, f_index,
+                     f_grad, sigma, period, curvature, out):
     """a_i += sigma kappa_i n_i / rho_i (Brackbill et al. 1992; Morris 2000) with
     kappa_i = d sum_j V_j (n^_i - n^_j) . grad_i W_ij / sum_j V_j |x_ij| |grad_i W_ij| over the
     reliable neighbours j (Adami et al. 2010), V_j = m_j / rho_j; only reliable
@@ -168,7 +168,7 @@ def csf_acceleration(position, mass, density, normal, unit, reliable, f_start, f
         u2 = unit[i, 2] if dim > 2 else 0.0
         num = 0.0
         den = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             if reliable[j] == 0:
                 continue
@@ -232,11 +232,12 @@ class Morris2000(TensionModel):
         reliable = sim.scratch("csf_reliable", s.material)
         threshold = 0.01 / sim.smoothing_length
         for a, b, sigma in self.pairs:
-            smoothed_colour(s.position, s.mass, s.density, s.material, a, b, fl.start, fl.index,
-                            sim.support_radius, sim.kernel_kind, sim.period, colour)
-            colour_normals(s.mass, s.density, s.material, a, b, colour, fl.start, fl.index,
+            smoothed_colour(s.position, s.mass, s.density, s.material, a, b, fl.start, fl.end,
+                            fl.index, sim.support_radius, sim.kernel_kind, sim.period, colour)
+            colour_normals(s.mass, s.density, s.material, a, b, colour, fl.start, fl.end, fl.index,
                            fl.gradient, threshold, normal, unit, reliable)
             csf_acceleration(s.position, s.mass, s.density, normal, unit, reliable, fl.start,
+                             fl.end,
                              fl.index, fl.gradient, sigma, sim.period, curvature, s.acceleration)
         self.curvature, self.normal = curvature, normal
 

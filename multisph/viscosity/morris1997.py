@@ -11,8 +11,9 @@ from multisph.viscosity.base import ViscosityModel
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def morris_viscosity(
-    position, velocity, density, mass, force_scale, rest_density, nu, f_start, f_index, f_grad,
-    b_position, b_volume, b_normal, b_depth, b_start, b_index, b_grad, smoothing_length,
+    position, velocity, density, mass, force_scale, rest_density, nu, f_start, f_end, f_index,
+    f_grad,
+    b_position, b_volume, b_normal, b_depth, b_start, b_end, b_index, b_grad, smoothing_length,
     spacing, no_slip, period, out,
 ):
     """a_i += s_i sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2)
@@ -35,7 +36,7 @@ def morris_viscosity(
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             r2 = 0.0
             dot = 0.0
@@ -51,7 +52,7 @@ def morris_viscosity(
             if dim > 2:
                 a2 += c * (velocity[i, 2] - velocity[j, 2])
         if no_slip:
-            for s in range(b_start[i], b_start[i + 1]):
+            for s in range(b_start[i], b_end[i]):
                 b = b_index[s]
                 r2 = 0.0
                 dot = 0.0
@@ -88,7 +89,8 @@ class Morris1997(ViscosityModel):
         morris_viscosity(
             s.position, s.velocity, f.density, f.weight, f.scale, s.rest_density,
             s.kinematic_viscosity,
-            fl.start, fl.index, fl.gradient, b.position, b.volume, b.normal, b.depth, bl.start,
+            fl.start, fl.end, fl.index, fl.gradient, b.position, b.volume, b.normal, b.depth,
+            bl.start, bl.end,
             bl.index, bl.gradient, sim.smoothing_length, sim.particle_diameter, self.no_slip,
             sim.period, s.acceleration,
         )

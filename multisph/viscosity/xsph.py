@@ -11,8 +11,8 @@ from multisph.viscosity.base import ViscosityModel
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def xsph_correction(position, velocity, density, mass, f_start, f_index, h, kind, epsilon, period,
-                    out):
+def xsph_correction(position, velocity, density, mass, f_start, f_end, f_index, h, kind, epsilon,
+                    period, out):
     """dv_i = epsilon sum_j 2 m_j / (rho_i + rho_j) (v_j - v_i) W_ij (Monaghan 1989, eq. 2.6)."""
     n, dim = position.shape
     sigma = kernel_normalisation(h, kind, dim)
@@ -20,7 +20,7 @@ def xsph_correction(position, velocity, density, mass, f_start, f_index, h, kind
         dv0 = 0.0
         dv1 = 0.0
         dv2 = 0.0
-        for s in range(f_start[i], f_start[i + 1]):
+        for s in range(f_start[i], f_end[i]):
             j = f_index[s]
             r2 = 0.0
             for k in range(dim):
@@ -53,6 +53,6 @@ class XSPH(ViscosityModel):
         s, fl = sim.state, sim.fluid_neighbors
         correction = sim.scratch("xsph_correction", s.velocity)
         xsph_correction(s.position, s.velocity, sim.fields.density, sim.fields.weight, fl.start,
-                        fl.index, sim.support_radius, sim.kernel_kind, self.epsilon, sim.period,
-                        correction)
+                        fl.end, fl.index, sim.support_radius, sim.kernel_kind, self.epsilon,
+                        sim.period, correction)
         s.velocity += correction

@@ -13,7 +13,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from multisph.kernels import CUBIC_SPLINE, WENDLAND_C2, kernel
-from multisph.neighbors.grid import build_cells, find_neighbors, make_grid
+from multisph.neighbors.grid import PairBuffers, build_cells, find_neighbors, make_grid
 
 KIND_NAMES = {CUBIC_SPLINE: "cubic_spline", WENDLAND_C2: "wendland_c2"}
 
@@ -51,21 +51,27 @@ def _search(query, source, grid, kind=CUBIC_SPLINE, exclude_self=False):
 
 
 def _pairs(nl, nq: int, ns: int):
-    """(rows, cols) of the CSR lists after checking their structure and uniqueness."""
-    start = nl.start
-    assert start.shape == (nq + 1,)
-    assert start[0] == 0
-    assert np.all(np.diff(start) >= 0)
-    assert start[-1] == nl.index.shape[0] == nl.pair_count
+    """(rows, cols) of the (possibly gapped) CSR lists after checking their structure and
+    uniqueness."""
+    start, end = nl.start, nl.end
+    assert start.shape == (nq + 1,) and end.shape == (nq,)
+    assert start[0] >= 0
+    assert np.all(end >= start[:-1]), "a row ends before it starts"
+    assert np.all(start[1:] >= end), "rows overlap or are out of order"
+    assert start[-1] <= nl.index.shape[0] == nl.gradient.shape[0]
     assert nl.index.dtype == np.int32
-    np.testing.assert_array_equal(nl.counts(), np.diff(start))
-    rows = np.repeat(np.arange(nq), np.diff(start))
-    cols = nl.index.astype(np.int64)
+    np.testing.assert_array_equal(nl.counts(), end - start[:-1])
+    rows, cols, _ = nl.pairs()
+    assert rows.size == nl.pair_count
     if cols.size:
         assert cols.min() >= 0 and cols.max() < ns
     keys = rows * max(ns, 1) + cols
     assert np.unique(keys).size == keys.size, "a pair is listed more than once"
     return rows, cols
+
+
+def _grad(nl):
+    return nl.pairs()[2]
 
 
 def _found_mask(nl, nq: int, ns: int) -> np.ndarray:
@@ -91,7 +97,7 @@ def _assert_exact(query, source, grid, kind=CUBIC_SPLINE, exclude_self=False):
 
 def _assert_gradients(nl, query, source, grid, kind, rtol=1e-12):
     dim = query.shape[1]
-    assert nl.gradient.shape == (nl.pair_count, dim)
+    assert nl.gradient.shape[1] == dim
     assert nl.gradient.dtype == query.dtype
     rows, cols = _pairs(nl, query.shape[0], source.shape[0])
     if rows.size == 0:
@@ -101,7 +107,7 @@ def _assert_gradients(nl, query, source, grid, kind, rtol=1e-12):
     _, factor = kernel(r, grid.support_radius, KIND_NAMES[kind], dim)
     expected = factor[:, None] * d
     scale = np.abs(expected).max()
-    np.testing.assert_allclose(nl.gradient, expected, rtol=rtol, atol=rtol * scale)
+    np.testing.assert_allclose(_grad(nl), expected, rtol=rtol, atol=rtol * scale)
 
 
 def _uniform(rng, n, lower, upper):
@@ -127,7 +133,7 @@ def test_random_points_match_brute_force_and_kdtree(dim, kind, exclude_self):
     tree = cKDTree(x)
     for i, neighbours in enumerate(tree.query_ball_point(x, np.nextafter(h, 0.0))):
         expected = sorted(j for j in neighbours if not (exclude_self and j == i))
-        got = sorted(nl.index[nl.start[i]:nl.start[i + 1]].tolist())
+        got = sorted(nl.neighbors_of(i).tolist())
         assert got == expected, i
 
 
@@ -155,7 +161,7 @@ def test_neighbour_relation_is_symmetric_and_gradient_antisymmetric(dim):
     sorter = np.argsort(keys)
     reverse = sorter[np.searchsorted(keys, cols * n + rows, sorter=sorter)]
     np.testing.assert_array_equal(keys[reverse], cols * n + rows)  # (j, i) listed with (i, j)
-    np.testing.assert_array_equal(nl.gradient[reverse], -nl.gradient)
+    np.testing.assert_array_equal(_grad(nl)[reverse], -_grad(nl))
 
 
 # --------------------------------------------------------------------------------- dtypes
@@ -183,7 +189,7 @@ def test_float32_positions(dim, periodic):
     d = _displacements(x, x, grid.period)[rows, cols]
     _, factor = kernel(np.sqrt(_squared_distances(d)), h, "cubic_spline", dim)
     expected = factor[:, None] * d
-    np.testing.assert_allclose(nl.gradient, expected, rtol=0, atol=1e-5 * np.abs(expected).max())
+    np.testing.assert_allclose(_grad(nl), expected, rtol=0, atol=1e-5 * np.abs(expected).max())
 
 
 # ----------------------------------------------------------------------- dense and sparse
@@ -203,7 +209,7 @@ def test_all_particles_in_one_cell(dim):
     nl = _assert_exact(x, x, grid, CUBIC_SPLINE, exclude_self=False)
     np.testing.assert_array_equal(nl.counts(), n)
     rows, cols = _pairs(nl, n, n)
-    np.testing.assert_array_equal(nl.gradient[rows == cols], 0.0)
+    np.testing.assert_array_equal(_grad(nl)[rows == cols], 0.0)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -353,7 +359,7 @@ def test_periodic_axes(lower, upper, periodic, h):
     tree = cKDTree(shifted, boxsize=boxsize)
     reference = tree.query_ball_point(shifted, np.nextafter(h, 0.0))
     for i in range(n):
-        got = sorted(nl.index[nl.start[i]:nl.start[i + 1]].tolist())
+        got = sorted(nl.neighbors_of(i).tolist())
         assert got == sorted(j for j in reference[i] if j != i), i
 
     # some pair really crosses a periodic boundary, so the minimum image was exercised
@@ -506,3 +512,58 @@ def test_periodic_domain_over_the_cell_cap_terminates():
     assert grid.cell_count <= 100
     x = np.random.default_rng(900).random((300, 2)) * 10.0
     _assert_exact(x, x, grid, CUBIC_SPLINE, exclude_self=True)
+
+
+# ------------------------------------------------------------- one-pass lists (reused buffers)
+def _assert_list_exact(nl, query, source, grid, kind, exclude_self, weights):
+    nq, ns = query.shape[0], source.shape[0]
+    expected = _reference_mask(query, source, grid.support_radius, grid.period, exclude_self)
+    np.testing.assert_array_equal(_found_mask(nl, nq, ns), expected)
+    _assert_gradients(nl, query, source, grid, kind)
+    r = np.sqrt(_squared_distances(_displacements(query, source, grid.period)))
+    w = kernel(r.ravel(), grid.support_radius, KIND_NAMES[kind], query.shape[1])[0]
+    w = w.reshape(r.shape)
+    np.testing.assert_allclose(nl.kernel_sum, (np.where(expected, w, 0.0) * weights).sum(1),
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_one_pass_list_from_the_last_counts_is_exact(dim):
+    """With buffers that know the last list's counts, the list is built in one pass with gaps
+    between the work items' rows; it must equal brute force after particles moved, after a
+    reorder, and when a crowding move overflows the capacities (then the two-pass build runs).
+    """
+    rng = np.random.default_rng(40 + dim)
+    h = 0.09 if dim == 2 else 0.2
+    n = 1500
+    lower, upper = np.zeros(dim), np.ones(dim)
+    grid = make_grid(lower, upper, h)
+    x = _uniform(rng, n, lower, upper)
+    weights = rng.random(n) + 0.5
+    buffers = PairBuffers()
+
+    def build(x):
+        _, cell_start, order = build_cells(x, grid)
+        return find_neighbors(x, x, grid, cell_start, order, CUBIC_SPLINE, True, weights,
+                              buffers)
+
+    first = build(x)
+    assert first.start[-1] == first.pair_count  # no counts yet: two passes, no gaps
+    _assert_list_exact(first, x, x, grid, CUBIC_SPLINE, True, weights)
+
+    x = np.clip(x + 0.05 * h * rng.standard_normal(x.shape), 0.0, 1.0)
+    moved = build(x)
+    assert moved.start[-1] > moved.pair_count  # one pass: the capacities leave gaps
+    _assert_list_exact(moved, x, x, grid, CUBIC_SPLINE, True, weights)
+
+    order = rng.permutation(n)
+    buffers.reorder(order)
+    x, weights = x[order], weights[order]
+    reordered = build(x)
+    assert reordered.start[-1] > reordered.pair_count
+    _assert_list_exact(reordered, x, x, grid, CUBIC_SPLINE, True, weights)
+
+    x[: n // 2] = 0.5 + 0.3 * (x[: n // 2] - 0.5)  # crowd half of the particles together
+    crowded = build(x)
+    assert crowded.start[-1] == crowded.pair_count  # overflow: rebuilt in two passes
+    _assert_list_exact(crowded, x, x, grid, CUBIC_SPLINE, True, weights)

@@ -30,11 +30,9 @@ def periodic_box(clamp: bool) -> Simulation:
 def mean_divergence_error(sim, dt):
     from multisph.operators import density_change
 
-    s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
-                       sim.fields)
+    s, f = sim.state, sim.fields
     out = np.empty(s.count)
-    density_change(s.velocity, f.weight, f.rest, fl.start, fl.index, fl.gradient,
-                   b.volume, bl.start, bl.index, bl.gradient, out)
+    density_change(s.velocity, f.weight, f.rest, *sim.pair_arrays(), out)
     return float(np.mean(np.abs(dt * out) / f.rest))
 
 
@@ -62,9 +60,8 @@ def test_jacobi_stalls_on_smooth_modes():
 def _jacobi_iterations(sim, dt):
     from multisph.operators import add_pressure_acceleration, dfsph_stiffness
 
-    s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
-                       sim.fields)
-    pairs = (fl.start, fl.index, fl.gradient, b.volume, bl.start, bl.index, bl.gradient)
+    s, f = sim.state, sim.fields
+    pairs = sim.pair_arrays()
     k = np.empty(s.count)
     for iteration in range(2000):
         error = dfsph_stiffness(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
