@@ -75,6 +75,39 @@ def kernel_gradient_factor_normalised(r, h, sigma, kind):
     return -20.0 * sigma * s * s * s / (h * h)
 
 
+def pair_constants(h: float, kind: int, dim: int, dtype) -> np.ndarray:
+    """Constants of :func:`kernel_pair` in the precision of the positions.
+
+    Numba evaluates a float32 expression with a float literal in float64; passing every
+    constant as an element of a float32 array keeps the neighbour search's kernel evaluation
+    in float32 (1 / h, sigma / h^2, sigma, then the polynomials' coefficients).
+    """
+    h = float(h)
+    sigma = float(kernel_normalisation(h, kind, dim))
+    return np.array([1.0 / h, sigma / (h * h), sigma, 0.5, 1.0, 2.0, 3.0, 6.0, 20.0, 4.0],
+                    dtype=dtype)
+
+
+@nb.njit(cache=True, inline="always")
+def kernel_pair(r, kind, c):
+    """((dW/dr) / r, W) at distance r, from the constants ``c`` of :func:`pair_constants`.
+
+    The same kernels as :func:`kernel_gradient_factor_normalised` and
+    :func:`kernel_value_normalised`, in the precision of ``c``.
+    """
+    q = r * c[0]
+    one = c[4]
+    s = one - q
+    if q >= one:
+        return q * 0, q * 0
+    if kind == CUBIC_SPLINE:
+        if q <= c[3]:
+            return c[7] * c[1] * (c[6] * q - c[5]), c[2] * (c[7] * q * q * (q - one) + one)
+        return -c[7] * c[1] * s * s / q, c[2] * c[5] * s * s * s
+    # Wendland C2: dW/dq = -20 sigma q (1 - q)^3
+    return -c[8] * c[1] * s * s * s, c[2] * s * s * s * s * (one + c[9] * q)
+
+
 @nb.njit(cache=True, inline="always")
 def kernel_value(r, h, kind, dim):
     """W(r, h): the kernel value at distance r."""

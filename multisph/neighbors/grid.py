@@ -23,10 +23,9 @@ import numpy as np
 from multisph.kernels import (
     FASTMATH,
     kernel_gradient_factor,
-    kernel_gradient_factor_normalised,
-    kernel_normalisation,
+    kernel_pair,
     kernel_value,
-    kernel_value_normalised,
+    pair_constants,
 )
 
 MAX_CELLS = 1 << 26
@@ -294,32 +293,32 @@ def _open_select(i, xi, yi, zi, dim, source, dims, cell_start, order, h2, exclud
 
 
 @nb.njit(cache=True, inline="always")
-def _open_write(xi, yi, zi, dim, source, h, sigma, kind, weights, selected, count, slot, index,
+def _open_write(xi, yi, zi, dim, source, constants, kind, weights, selected, count, slot, index,
                 gradient):
     """Store ``count`` selected neighbours from ``slot`` on, with their kernel gradients;
-    returns sum_j weights_j W_ij (0 without weights)."""
-    weighted = 0.0
+    returns sum_j weights_j W_ij (0 without weights). Kernels in the positions' precision
+    (:func:`multisph.kernels.kernel_pair`)."""
+    weighted = constants[0] * 0
     for k in range(count):
         j = selected[k]
         s = slot + k
         dx = xi - source[j, 0]
         dy = yi - source[j, 1]
         dz = zi - source[j, 2] if dim == 3 else dx * 0
-        r = np.sqrt(dx * dx + dy * dy + dz * dz)
-        factor = kernel_gradient_factor_normalised(r, h, sigma, kind)
+        factor, value = kernel_pair(np.sqrt(dx * dx + dy * dy + dz * dz), kind, constants)
         index[s] = j
         gradient[s, 0] = factor * dx
         gradient[s, 1] = factor * dy
         if dim == 3:
             gradient[s, 2] = factor * dz
         if weights.shape[0] > 0:
-            weighted += weights[j] * kernel_value_normalised(r, h, sigma, kind)
+            weighted += weights[j] * value
     return weighted
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order, h, kind,
-               exclude_self, weights, block_offset, start, end, index, gradient, kernel_sum,
+def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order, h, constants,
+               kind, exclude_self, weights, block_offset, start, end, index, gradient, kernel_sum,
                counts, mode):
     """:func:`_neighbor_pass` for grids without periodic axes, about 4x faster.
 
@@ -337,7 +336,6 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
     """
     dim = query.shape[1]
     h2 = h * h
-    sigma = kernel_normalisation(h, kind, dim)
     use_weights = weights.shape[0] > 0
     n = query.shape[0]
     blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
@@ -365,7 +363,7 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
             elif slot + count > limit:
                 counts[first] = -1
                 break
-            weighted = _open_write(xi, yi, zi, dim, source, h, sigma, kind, weights, selected,
+            weighted = _open_write(xi, yi, zi, dim, source, constants, kind, weights, selected,
                                    count, slot, index, gradient)
             if mode == 2:
                 start[i] = slot
@@ -522,8 +520,9 @@ def find_neighbors(
         return NeighborList(start, end, index, gradient, kernel_sum)
     # cells in float64, exactly as build_cells computes them, or a particle near a cell face
     # could be looked up one cell away from where it was stored
-    args = (grid.lower, grid.inverse_cell_size, grid.dims, cell_start, order, h, kernel_kind,
-            exclude_self, weights)
+    constants = pair_constants(grid.support_radius, kernel_kind, dim, query.dtype)
+    args = (grid.lower, grid.inverse_cell_size, grid.dims, cell_start, order, h, constants,
+            kernel_kind, exclude_self, weights)
     offsets = buffers.block_capacities(nq) if buffers is not None else None
     if offsets is not None:
         index, gradient = _storage(int(offsets[-1]), dim, query.dtype, buffers)
