@@ -3,9 +3,12 @@
 The grid's cells are at least one support radius wide, so every neighbour of a particle lies in
 its own cell or one of the 3^d adjacent cells (Ihmsen et al. 2014, "A parallel SPH
 implementation on multi-core CPUs", section 4; tutorial section 3.1). Particles are bucketed by a
-serial counting sort (no atomics are needed on the CPU); the lists are built in two parallel
-passes, a count and a fill, into compressed sparse rows (``start``, ``index``) with the kernel
-gradient of every pair stored alongside, so that every later pass of a time step reuses them.
+serial counting sort (no atomics are needed on the CPU); the lists are compressed sparse rows
+(``start``, ``end``, ``index``) with the kernel gradient of every pair stored alongside, so
+that every later pass of a time step reuses them. The first list is built in two parallel
+passes, a count and a fill; later lists of the same particles in one pass, with each work
+item's capacity taken from the last list's counts (rows then have gaps between work items; an
+item that overflows sends the build back to two passes).
 
 Particles outside the grid are clamped into its border cells: clamping moves cell coordinates
 by at most the distance moved, so neighbours remain in adjacent cells and no pair is lost.
@@ -409,13 +412,18 @@ class PairBuffers:
 
         Each item gets its particles' last counts plus 5 % and 32 pairs: in a time step a
         particle moves at most 0.4 particle diameters, and the neighbours of 64 particles
-        change by far less than that margin.
+        change by far less than that margin. Particles appended after the last list (emitted
+        rows, at the end of the arrays) count as the last list's largest row; after a removal
+        there are no counts.
         """
-        if self.counts is None or self.counts.shape[0] != n:
+        if self.counts is None or self.counts.shape[0] > n or self.counts.shape[0] == 0:
             return None
         blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
         padded = np.zeros(blocks * FILL_BLOCK, dtype=np.int64)
-        padded[:n] = self.counts
+        known = self.counts.shape[0]
+        padded[:known] = self.counts
+        # particles appended since (an emitter's rows) get the largest count of the last list
+        padded[known:n] = self.counts.max()
         per_block = padded.reshape(blocks, FILL_BLOCK).sum(axis=1)
         offsets = np.zeros(blocks + 1, dtype=np.int64)
         np.cumsum(per_block + per_block // 20 + 32, out=offsets[1:])

@@ -531,7 +531,8 @@ def _assert_list_exact(nl, query, source, grid, kind, exclude_self, weights):
 def test_one_pass_list_from_the_last_counts_is_exact(dim):
     """With buffers that know the last list's counts, the list is built in one pass with gaps
     between the work items' rows; it must equal brute force after particles moved, after a
-    reorder, and when a crowding move overflows the capacities (then the two-pass build runs).
+    reorder, after particles were appended, and when a crowding move overflows the capacities
+    (then the two-pass build runs).
     """
     rng = np.random.default_rng(40 + dim)
     h = 0.09 if dim == 2 else 0.2
@@ -562,6 +563,12 @@ def test_one_pass_list_from_the_last_counts_is_exact(dim):
     reordered = build(x)
     assert reordered.start[-1] > reordered.pair_count
     _assert_list_exact(reordered, x, x, grid, CUBIC_SPLINE, True, weights)
+
+    x = np.concatenate([x, _uniform(rng, 40, lower, upper)])  # rows appended (an emitter)
+    weights = np.concatenate([weights, rng.random(40) + 0.5])
+    appended = build(x)
+    assert appended.start[-1] > appended.pair_count
+    _assert_list_exact(appended, x, x, grid, CUBIC_SPLINE, True, weights)
 
     x[: n // 2] = 0.5 + 0.3 * (x[: n // 2] - 0.5)  # crowd half of the particles together
     crowded = build(x)
