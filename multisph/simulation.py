@@ -110,7 +110,7 @@ class Simulation:
         self._prepared = False
         self._scratch: dict[str, np.ndarray] = {}
         self._fluid_pairs = PairBuffers()
-        self._boundary_pairs = PairBuffers()
+        self._boundary_pairs = PairBuffers(margin=0.5)  # wall contacts change in bursts
         self.kernel_at_zero = kernel_value(0.0, self.support_radius, self.kernel_kind, self.dim)
 
     # ------------------------------------------------------------------ helpers

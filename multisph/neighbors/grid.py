@@ -386,7 +386,8 @@ class PairBuffers:
     particles are reordered.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, margin: float = 0.05) -> None:
+        self.margin = margin  # relative headroom of a one-pass list's work items
         self._index = np.empty(0, dtype=np.int32)
         self._gradient: np.ndarray | None = None
         self.counts: np.ndarray | None = None  # (n,) neighbours of every particle, last list
@@ -410,9 +411,11 @@ class PairBuffers:
     def block_capacities(self, n: int) -> np.ndarray | None:
         """Offsets of the work items' ranges for a one-pass fill, or None without counts.
 
-        Each item gets its particles' last counts plus 5 % and 32 pairs: in a time step a
-        particle moves at most 0.4 particle diameters, and the neighbours of 64 particles
-        change by far less than that margin. Particles appended after the last list (emitted
+        Each item gets its particles' last counts plus ``margin`` (5 %) and 32 pairs: in a time
+        step a particle moves at most 0.4 particle diameters, and the fluid neighbours of 64
+        particles change by far less than that (benchmark dam break: 2 overflows in 278
+        steps). Boundary lists change in bursts, when fluid reaches a wall, and take 50 %
+        (8 overflows in 278 steps, 23 with 5 %). Particles appended after the last list (emitted
         rows, at the end of the arrays) count as the last list's largest row; after a removal
         there are no counts.
         """
@@ -426,7 +429,7 @@ class PairBuffers:
         padded[known:n] = self.counts.max()
         per_block = padded.reshape(blocks, FILL_BLOCK).sum(axis=1)
         offsets = np.zeros(blocks + 1, dtype=np.int64)
-        np.cumsum(per_block + per_block // 20 + 32, out=offsets[1:])
+        np.cumsum(per_block + (self.margin * per_block).astype(np.int64) + 32, out=offsets[1:])
         return offsets
 
 
