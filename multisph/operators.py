@@ -103,10 +103,16 @@ def dfsph_factor(mass, rest_density, scale, f_start, f_end, f_index, f_grad, b_v
                 b1 += m * b_grad[s, 1]
             if dim > 2:
                 b2 += m * b_grad[s, 2]
-        c = BOUNDARY_PRESSURE_FACTOR
-        total = scale[i] * ((g0 + c * b0) * (g0 + b0) + (g1 + c * b1) * (g1 + b1)
-                            + (g2 + c * b2) * (g2 + b2)) + mass[i] * squares
-        factor[i] = 1.0 / total if total > 0.0 else 0.0
+        factor[i] = _factor_from_sums(scale[i], mass[i], g0, g1, g2, b0, b1, b2, squares)
+
+
+@nb.njit(cache=True, inline="always")
+def _factor_from_sums(scale_i, mass_i, g0, g1, g2, b0, b1, b2, squares):
+    """alpha_i of :func:`dfsph_factor` from its sums G_f, G_b and sum_j s_j m_j |grad W|^2."""
+    c = BOUNDARY_PRESSURE_FACTOR
+    total = scale_i * ((g0 + c * b0) * (g0 + b0) + (g1 + c * b1) * (g1 + b1)
+                       + (g2 + c * b2) * (g2 + b2)) + mass_i * squares
+    return 1.0 / total if total > 0.0 else 0.0
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -193,34 +199,86 @@ def add_pressure_acceleration(
     formulation's factor (:mod:`multisph.multiphase`). DFSPH applies it to velocities
     (scale = dt), WCSPH to accelerations (scale = 1).
     """
-    n, dim = out.shape
-    for i in nb.prange(n):
-        ki = stiffness[i]
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for s in range(f_start[i], f_end[i]):
-            j = f_index[s]
-            c = mass[j] * (ki + stiffness[j])
-            a0 += c * f_grad[s, 0]
-            if dim > 1:
-                a1 += c * f_grad[s, 1]
-            if dim > 2:
-                a2 += c * f_grad[s, 2]
-        cb = BOUNDARY_PRESSURE_FACTOR * rest_density[i] * ki
-        for s in range(b_start[i], b_end[i]):
-            c = cb * b_volume[b_index[s]]
-            a0 += c * b_grad[s, 0]
-            if dim > 1:
-                a1 += c * b_grad[s, 1]
-            if dim > 2:
-                a2 += c * b_grad[s, 2]
-        si = scale * force_scale[i]
-        out[i, 0] -= si * a0
+    for i in nb.prange(out.shape[0]):
+        _pressure_acceleration(i, False, stiffness, mass, rest_density, force_scale, f_start,
+                               f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                               scale, out, out[:0, 0])
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def add_pressure_acceleration_and_factor(
+    stiffness, mass, rest_density, force_scale, f_start, f_end, f_index, f_grad, b_volume, b_start,
+    b_end, b_index, b_grad, scale, out, factor,
+):
+    """:func:`add_pressure_acceleration`, computing the DFSPH factor alpha_i of
+    :func:`dfsph_factor` (same mass, rest density and scale) on the way: DFSPH's first warm
+    start of a step saves that pass over the pairs (7.6 to 4.5 ms for both at 60 k)."""
+    for i in nb.prange(out.shape[0]):
+        _pressure_acceleration(i, True, stiffness, mass, rest_density, force_scale, f_start,
+                               f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                               scale, out, factor)
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _pressure_acceleration(i, with_factor, stiffness, mass, rest_density, force_scale, f_start,
+                           f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                           scale, out, factor):
+    """One particle of :func:`add_pressure_acceleration`; ``with_factor`` is a constant of the
+    caller, so the branches on it vanish (a run-time flag stopped the loop's vectorisation:
+    2.9 to 4.2 ms per pass)."""
+    dim = out.shape[1]
+    ki = stiffness[i]
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    g0 = 0.0
+    g1 = 0.0
+    g2 = 0.0
+    squares = 0.0
+    for s in range(f_start[i], f_end[i]):
+        j = f_index[s]
+        c = mass[j] * (ki + stiffness[j])
+        a0 += c * f_grad[s, 0]
         if dim > 1:
-            out[i, 1] -= si * a1
+            a1 += c * f_grad[s, 1]
         if dim > 2:
-            out[i, 2] -= si * a2
+            a2 += c * f_grad[s, 2]
+        if with_factor:
+            m = mass[j]
+            gx = f_grad[s, 0]
+            gy = f_grad[s, 1] if dim > 1 else gx * 0
+            gz = f_grad[s, 2] if dim > 2 else gx * 0
+            g0 += m * gx
+            g1 += m * gy
+            g2 += m * gz
+            squares += force_scale[j] * m * (gx * gx + gy * gy + gz * gz)
+    cb = BOUNDARY_PRESSURE_FACTOR * rest_density[i] * ki
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    for s in range(b_start[i], b_end[i]):
+        volume = b_volume[b_index[s]]
+        c = cb * volume
+        a0 += c * b_grad[s, 0]
+        if dim > 1:
+            a1 += c * b_grad[s, 1]
+        if dim > 2:
+            a2 += c * b_grad[s, 2]
+        if with_factor:
+            m = rest_density[i] * volume
+            b0 += m * b_grad[s, 0]
+            if dim > 1:
+                b1 += m * b_grad[s, 1]
+            if dim > 2:
+                b2 += m * b_grad[s, 2]
+    if with_factor:
+        factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, b0, b1, b2, squares)
+    si = scale * force_scale[i]
+    out[i, 0] -= si * a0
+    if dim > 1:
+        out[i, 1] -= si * a1
+    if dim > 2:
+        out[i, 2] -= si * a2
 
 
 @nb.njit(cache=True, parallel=True)

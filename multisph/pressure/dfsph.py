@@ -6,6 +6,10 @@ a Jacobi-like update with the precomputed DFSPH factor alpha_i and are warm-star
 stiffness accumulated in the previous step. Tolerances are in percent, as in SPlisHSPlasH:
 the mean relative density error ``max_density_error`` and the mean relative density change per
 step ``max_divergence_error``.
+
+With the divergence solver and warm starts on (the defaults), the factor alpha_i is computed in
+the divergence solve's warm-start pass instead of a pass of its own: after :meth:`prepare`,
+``state.dfsph_factor`` is current only once a step has begun.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import numpy as np
 
 from multisph.operators import (
     add_pressure_acceleration,
+    add_pressure_acceleration_and_factor,
     density_change,
     dfsph_factor,
     dfsph_stiffness,
@@ -39,8 +44,11 @@ class DFSPH(PressureSolver):
 
     def prepare(self, sim) -> None:
         f = sim.compute_density()
-        s = sim.state
-        dfsph_factor(f.weight, f.rest, f.scale, *sim.pair_arrays(), s.dfsph_factor)
+        # The factor alpha comes with the next pass over the pairs: the divergence solve's warm
+        # start computes it on the way (one pass fewer per step); otherwise it is computed here.
+        self._factor_pending = self.divergence_solver and self.warm_start
+        if not self._factor_pending:
+            dfsph_factor(f.weight, f.rest, f.scale, *sim.pair_arrays(), sim.state.dfsph_factor)
 
     def _solve(self, sim, dt: float, use_density: bool) -> tuple[int, float]:
         """Iterate until the mean error is below tolerance; returns (iterations, error)."""
@@ -53,7 +61,13 @@ class DFSPH(PressureSolver):
             # Half of the last step's stiffness, as in SPlisHSPlasH: a full warm start cannot be
             # undone by the compression-only (clamped) source at a free surface.
             total *= 0.5
-            add_pressure_acceleration(total, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
+            if self._factor_pending:
+                add_pressure_acceleration_and_factor(total, f.weight, f.rest, f.scale, *pairs, dt,
+                                                     s.velocity, s.dfsph_factor)
+                self._factor_pending = False
+            else:
+                add_pressure_acceleration(total, f.weight, f.rest, f.scale, *pairs, dt,
+                                          s.velocity)
         else:
             total[:] = 0.0
         tolerance = self.max_density_error if use_density else self.max_divergence_error

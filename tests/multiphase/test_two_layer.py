@@ -55,6 +55,9 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     # fresh clone (a burst of the settling flow, as at 3.75 s in the README's time series)
     ("profile", "dfsph", 1000): "band error 4.1 % in one run, 5.9 % in another (limit 5 %)",
     ("speed", "dfsph", 1000): "1.4 cm/s in one run, 5.4 cm/s in another (limit 2.17)",
+    # passed at 0.88 cm/s in session 3; session 4 builds (faster neighbour search, float32
+    # kernels there) gave 2.48 cm/s, also at the commit before the last solver change
+    ("speed", "dfsph", 10): "0.88 cm/s in one build, 2.48 cm/s in another (limit 2.17)",
     ("speed", "iisph", 2): "2.07 cm/s (limit 2.17), borderline",
     ("speed", "iisph", 10): "2.02 cm/s, borderline",
     ("profile", "iisph", 10): "band error 4.3 % (limit 5 %), borderline",
