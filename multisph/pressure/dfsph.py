@@ -41,6 +41,7 @@ class DFSPH(PressureSolver):
         self.warm_start = bool(settings.get("warm_start", True))
         # omega of the Jacobi update: 1 as in SPlisHSPlasH; < 1 damps it (IISPH uses 0.5)
         self.relaxation = float(settings.get("relaxation") or 1.0)
+        self._factor_pending = False  # alpha still to be computed by the divergence warm start
 
     def prepare(self, sim) -> None:
         f = sim.compute_density()
