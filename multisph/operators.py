@@ -71,39 +71,10 @@ def dfsph_factor(mass, rest_density, scale, f_start, f_end, f_index, f_grad, b_v
     variable-density pressure equation. Boundary neighbours do not move, so they are absent
     from the last sum.
     """
-    n = f_start.shape[0] - 1
-    dim = f_grad.shape[1]
-    for i in nb.prange(n):
-        g0 = 0.0
-        g1 = 0.0
-        g2 = 0.0
-        b0 = 0.0
-        b1 = 0.0
-        b2 = 0.0
-        squares = 0.0
-        for s in range(f_start[i], f_end[i]):
-            j = f_index[s]
-            m = mass[j]
-            gx = f_grad[s, 0]
-            g0 += m * gx
-            sq = gx * gx
-            if dim > 1:
-                gy = f_grad[s, 1]
-                g1 += m * gy
-                sq += gy * gy
-            if dim > 2:
-                gz = f_grad[s, 2]
-                g2 += m * gz
-                sq += gz * gz
-            squares += scale[j] * m * sq
-        for s in range(b_start[i], b_end[i]):
-            m = rest_density[i] * b_volume[b_index[s]]
-            b0 += m * b_grad[s, 0]
-            if dim > 1:
-                b1 += m * b_grad[s, 1]
-            if dim > 2:
-                b2 += m * b_grad[s, 2]
-        factor[i] = _factor_from_sums(scale[i], mass[i], g0, g1, g2, b0, b1, b2, squares)
+    for i in nb.prange(factor.shape[0]):
+        _pressure_pass(i, False, True, factor, mass, rest_density, scale, f_start, f_end,
+                       f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, 0.0,
+                       f_grad[:0], factor)
 
 
 @nb.njit(cache=True, inline="always")
@@ -200,9 +171,9 @@ def add_pressure_acceleration(
     (scale = dt), WCSPH to accelerations (scale = 1).
     """
     for i in nb.prange(out.shape[0]):
-        _pressure_acceleration(i, False, stiffness, mass, rest_density, force_scale, f_start,
-                               f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
-                               scale, out, out[:0, 0])
+        _pressure_pass(i, True, False, stiffness, mass, rest_density, force_scale, f_start,
+                       f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, scale,
+                       out, out[:0, 0])
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -214,20 +185,23 @@ def add_pressure_acceleration_and_factor(
     :func:`dfsph_factor` (same mass, rest density and scale) on the way: DFSPH's first warm
     start of a step saves that pass over the pairs (7.6 to 4.5 ms for both at 60 k)."""
     for i in nb.prange(out.shape[0]):
-        _pressure_acceleration(i, True, stiffness, mass, rest_density, force_scale, f_start,
-                               f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
-                               scale, out, factor)
+        _pressure_pass(i, True, True, stiffness, mass, rest_density, force_scale, f_start,
+                       f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, scale,
+                       out, factor)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _pressure_acceleration(i, with_factor, stiffness, mass, rest_density, force_scale, f_start,
-                           f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
-                           scale, out, factor):
-    """One particle of :func:`add_pressure_acceleration`; ``with_factor`` is a constant of the
-    caller, so the branches on it vanish (a run-time flag stopped the loop's vectorisation:
-    2.9 to 4.2 ms per pass)."""
+def _pressure_pass(i, accelerate, with_factor, stiffness, mass, rest_density, force_scale,
+                   f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                   scale, out, factor):
+    """One particle of the passes over its pairs that :func:`add_pressure_acceleration`,
+    :func:`add_pressure_acceleration_and_factor` and :func:`dfsph_factor` make: the pressure
+    acceleration (``accelerate``), the DFSPH factor (``with_factor``) or both. The flags are
+    constants of each caller, so the branches on them vanish (a run-time flag stopped the
+    loop's vectorisation: 2.9 to 4.2 ms per pass). ``out`` gives the dimension even when empty.
+    """
     dim = out.shape[1]
-    ki = stiffness[i]
+    ki = stiffness[i] if accelerate else 0.0
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -237,17 +211,16 @@ def _pressure_acceleration(i, with_factor, stiffness, mass, rest_density, force_
     squares = 0.0
     for s in range(f_start[i], f_end[i]):
         j = f_index[s]
-        c = mass[j] * (ki + stiffness[j])
-        a0 += c * f_grad[s, 0]
-        if dim > 1:
-            a1 += c * f_grad[s, 1]
-        if dim > 2:
-            a2 += c * f_grad[s, 2]
+        gx = f_grad[s, 0]
+        gy = f_grad[s, 1] if dim > 1 else gx * 0
+        gz = f_grad[s, 2] if dim > 2 else gx * 0
+        if accelerate:
+            c = mass[j] * (ki + stiffness[j])
+            a0 += c * gx
+            a1 += c * gy
+            a2 += c * gz
         if with_factor:
             m = mass[j]
-            gx = f_grad[s, 0]
-            gy = f_grad[s, 1] if dim > 1 else gx * 0
-            gz = f_grad[s, 2] if dim > 2 else gx * 0
             g0 += m * gx
             g1 += m * gy
             g2 += m * gz
@@ -257,28 +230,28 @@ def _pressure_acceleration(i, with_factor, stiffness, mass, rest_density, force_
     b1 = 0.0
     b2 = 0.0
     for s in range(b_start[i], b_end[i]):
-        volume = b_volume[b_index[s]]
-        c = cb * volume
-        a0 += c * b_grad[s, 0]
-        if dim > 1:
-            a1 += c * b_grad[s, 1]
-        if dim > 2:
-            a2 += c * b_grad[s, 2]
+        m = rest_density[i] * b_volume[b_index[s]]
+        gx = b_grad[s, 0]
+        gy = b_grad[s, 1] if dim > 1 else gx * 0
+        gz = b_grad[s, 2] if dim > 2 else gx * 0
+        if accelerate:
+            c = cb * b_volume[b_index[s]]
+            a0 += c * gx
+            a1 += c * gy
+            a2 += c * gz
         if with_factor:
-            m = rest_density[i] * volume
-            b0 += m * b_grad[s, 0]
-            if dim > 1:
-                b1 += m * b_grad[s, 1]
-            if dim > 2:
-                b2 += m * b_grad[s, 2]
+            b0 += m * gx
+            b1 += m * gy
+            b2 += m * gz
     if with_factor:
         factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, b0, b1, b2, squares)
-    si = scale * force_scale[i]
-    out[i, 0] -= si * a0
-    if dim > 1:
-        out[i, 1] -= si * a1
-    if dim > 2:
-        out[i, 2] -= si * a2
+    if accelerate:
+        si = scale * force_scale[i]
+        out[i, 0] -= si * a0
+        if dim > 1:
+            out[i, 1] -= si * a1
+        if dim > 2:
+            out[i, 2] -= si * a2
 
 
 @nb.njit(cache=True, parallel=True)

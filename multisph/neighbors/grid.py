@@ -329,12 +329,13 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
     contiguous range of ``order``: 9 ranges per particle instead of 27 cells (a 2D grid has one
     cell along z). Distances are computed in the positions' precision.
 
-    ``mode`` 0 counts the neighbours into ``counts``. Mode 1 writes them from ``start[i]`` on
-    (offsets from the counts). Mode 2 writes them in one pass, without counts: the particles
-    of work item b (``FILL_BLOCK`` consecutive ones) fill ``block_offset[b]:block_offset[b + 1]``
-    (capacities from the previous list) one after the other, so rows are contiguous within an
-    item and a gap may follow its last row; ``end[i]`` closes row i. An item whose rows do not
-    fit writes none and flags its first particle's count as -1 (the caller then builds the
+    Every mode writes the neighbour counts to ``counts``; mode 0 only counts. Mode 1 writes
+    the neighbours from ``start[i]`` on (offsets from the counts). Mode 2 writes them in one
+    pass, without known offsets: the particles of work item b (``FILL_BLOCK`` consecutive
+    ones) fill ``block_offset[b]:block_offset[b + 1]`` (capacities from the previous list) one
+    after the other, so rows are contiguous within an item and a gap may follow its last row;
+    ``end[i]`` closes row i. An item whose rows do not fit stops and flags its first
+    particle's count as -1 (the caller then builds the
     list with modes 0 and 1). Modes 1 and 2 set ``end``.
     """
     dim = query.shape[1]
@@ -358,8 +359,8 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
             selected = buffer if total <= CANDIDATES else np.empty(total, dtype=np.int32)
             count = _open_select(i, xi, yi, zi, dim, source, dims, cell_start, order, h2,
                                  exclude_self, cells, selected)
+            counts[i] = count
             if mode == 0:
-                counts[i] = count
                 continue
             if mode == 1:
                 slot = start[i]
@@ -525,9 +526,7 @@ def find_neighbors(
         np.cumsum(counts, out=start[1:])
         index, gradient = _storage(int(start[-1]), dim, query.dtype, buffers)
         _neighbor_pass(query, source, *args, start, index, gradient, kernel_sum_out, True)
-        end[:] = start[1:]
-        if buffers is not None:
-            buffers.counts = counts
+        end[:] = start[1:]  # periodic grids build every list in two passes
         return NeighborList(start, end, index, gradient, kernel_sum)
     # cells in float64, exactly as build_cells computes them, or a particle near a cell face
     # could be looked up one cell away from where it was stored
@@ -541,7 +540,7 @@ def find_neighbors(
                    counts, 2)
         if not np.any(counts[::FILL_BLOCK] < 0):
             start[nq] = offsets[-1]
-            buffers.counts = (end - start[:-1]).astype(np.int32)
+            buffers.counts = counts
             return NeighborList(start, end, index, gradient, kernel_sum)
     no_gradient = np.empty((0, dim), dtype=query.dtype)
     _open_pass(query, source, *args, start, start, end, counts, no_gradient, kernel_sum_out,

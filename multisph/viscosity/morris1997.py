@@ -33,9 +33,6 @@ def morris_viscosity(
     """
     n, dim = position.shape
     eps = 0.01 * smoothing_length * smoothing_length
-    periodic = False
-    for k in range(dim):
-        periodic |= period[k] > 0.0
     for i in nb.prange(n):
         mu_i = rest_density[i] * nu[i]
         x0 = position[i, 0]
@@ -49,21 +46,15 @@ def morris_viscosity(
         a2 = 0.0
         for s in range(f_start[i], f_end[i]):
             j = f_index[s]
-            d0 = x0 - position[j, 0]
-            if periodic:
-                d0 = minimum_image(d0, period[0])
+            d0 = minimum_image(x0 - position[j, 0], period[0])
             r2 = d0 * d0
             dot = d0 * f_grad[s, 0]
             if dim > 1:
-                d1 = x1 - position[j, 1]
-                if periodic:
-                    d1 = minimum_image(d1, period[1])
+                d1 = minimum_image(x1 - position[j, 1], period[1])
                 r2 += d1 * d1
                 dot += d1 * f_grad[s, 1]
             if dim > 2:
-                d2 = x2 - position[j, 2]
-                if periodic:
-                    d2 = minimum_image(d2, period[2])
+                d2 = minimum_image(x2 - position[j, 2], period[2])
                 r2 += d2 * d2
                 dot += d2 * f_grad[s, 2]
             mu_j = rest_density[j] * nu[j]
