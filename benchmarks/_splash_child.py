@@ -74,6 +74,25 @@ def _int_param(obj: Any, attr: str) -> int | None:
         return None
 
 
+DENSITY_SAMPLE_EVERY = 10
+"""Every this many steps the callback samples the density error (its cost is excluded)."""
+
+
+def _compression_error(sim: Any) -> float:
+    """Mean over all fluid particles of max(rho_i / rho0_i - 1, 0): the density error that
+    DFSPH's tolerance bounds, from the summation densities the step computed."""
+    import numpy as np
+
+    total, count = 0.0, 0
+    for m in range(sim.numberOfFluidModels()):
+        fm = sim.getFluidModel(m)
+        n = int(fm.numActiveParticles())
+        rho = np.asarray(fm.getFieldBuffer("density"), dtype=np.float64).ravel()[:n]
+        total += float(np.maximum(rho / fm.getDensity0() - 1.0, 0.0).sum())
+        count += n
+    return total / max(count, 1)
+
+
 def main(argv: list[str]) -> int:
     """Run the scene given on the command line and write the result file."""
     scene, output_dir, result_path = argv[1], argv[2], argv[3]
@@ -93,6 +112,7 @@ def main(argv: list[str]) -> int:
     pressure_iterations: list[int | None] = []
     divergence_iterations: list[int | None] = []
     sim_times: list[float] = []
+    density_errors: list[float] = []
     state: dict[str, Any] = {"last": 0.0, "after_first": None, "method": None}
 
     def on_step() -> None:
@@ -108,6 +128,8 @@ def main(argv: list[str]) -> int:
         ts = sim.getTimeStep()
         pressure_iterations.append(_int_param(ts, "SOLVER_ITERATIONS"))
         divergence_iterations.append(_int_param(ts, "SOLVER_ITERATIONS_V"))
+        if len(wall_step_ms) % DENSITY_SAMPLE_EVERY == 0:
+            density_errors.append(_compression_error(sim))
         if len(wall_step_ms) == 1:
             state["method"] = type(ts).__name__
             state["after_first"] = {
@@ -147,6 +169,7 @@ def main(argv: list[str]) -> int:
         "pressure_iterations": pressure_iterations,
         "divergence_iterations": divergence_iterations,
         "sim_times": sim_times,
+        "density_errors": density_errors,
         "after_first": state["after_first"],
         "final": {
             "timing": _timing_totals(utilities),

@@ -26,6 +26,19 @@ ROOT = Path(__file__).resolve().parents[1]
 PEERS = ROOT.parent / "shared" / "peers" / "scenes"
 
 
+DENSITY_SAMPLE_EVERY = 10
+"""Every this many steps both runs sample the density error (outside the timed steps)."""
+
+
+def compression_error(density, rest_density) -> float:
+    """Mean over the particles of max(rho_i / rho0_i - 1, 0): the density error that DFSPH's
+    tolerance (max_density_error, in percent) bounds, here of the summation densities that
+    the step leaves for the next one. Both simulators report it, so their solves can be
+    compared by what they achieve, not only by their iteration counts."""
+    ratio = np.asarray(density, dtype=np.float64) / np.asarray(rest_density, dtype=np.float64)
+    return float(np.mean(np.maximum(ratio - 1.0, 0.0))) if ratio.size else 0.0
+
+
 def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dict:
     """Run multisph in this process and return its figures."""
     import numpy as np
@@ -38,6 +51,8 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
     for key in sim.timings:
         sim.timings[key] = 0.0
     steps, pressure_it, divergence_it, particle_steps = 0, 0, 0, 0
+    density_errors = []
+    sampling = 0.0
     start = time.perf_counter()
     while sim.time < stop_at and (max_steps is None or steps < max_steps):
         particle_steps += sim.state.count  # the particles this step moves (emitters add)
@@ -45,7 +60,11 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
         steps += 1
         pressure_it += info["pressure_iterations"]
         divergence_it += info["divergence_iterations"]
-    seconds = time.perf_counter() - start
+        if (steps + 1) % DENSITY_SAMPLE_EVERY == 0:  # SPlisHSPlasH's steps count the first
+            t0 = time.perf_counter()
+            density_errors.append(compression_error(sim.state.density, sim.state.rest_density))
+            sampling += time.perf_counter() - t0
+    seconds = time.perf_counter() - start - sampling
     n = sim.state.count
     t = sim.timings
     return {
@@ -61,6 +80,7 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
         "rest_ms": 1e3 * (seconds - t["neighbors"] - t["pressure"] - t["divergence"]) / steps,
         "mean_pressure_iterations": pressure_it / steps,
         "mean_divergence_iterations": divergence_it / steps,
+        "density_error_mean": float(np.mean(density_errors)) if density_errors else None,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "bytes_per_particle_state": sim.state.nbytes() / n,
         "neighbor_pairs_per_particle": sim.fluid_neighbors.pair_count / n,
@@ -93,6 +113,7 @@ ROWS = [
     ("rest ms", "rest_ms", "{:.1f}"),
     ("mean pressure iterations", "mean_pressure_iterations", "{:.2f}"),
     ("mean divergence iterations", "mean_divergence_iterations", "{:.2f}"),
+    ("mean density error % (every 10th step)", "density_error_pct", "{:.4f}"),
     ("peak memory MiB", "peak_rss_mib", "{:.0f}"),
 ]
 
@@ -120,6 +141,7 @@ def peer_figures(peer: dict) -> dict:
         "rest_ms": peer.get("rest_ms"),
         "mean_pressure_iterations": peer.get("pressure_iterations_mean"),
         "mean_divergence_iterations": peer.get("divergence_iterations_mean"),
+        "density_error_mean": peer.get("density_error_mean"),
         "peak_rss_mib": peer.get("peak_rss_mib"),
         "raw": peer,
     }
@@ -159,6 +181,8 @@ def main() -> None:
     print("|---|" + "---|" * len(results))
     for r in results:
         r["mps"] = (r["particle_steps_per_s"] or 0.0) / 1e6
+        error = r.get("density_error_mean")
+        r["density_error_pct"] = None if error is None else 100.0 * error
     for label, key, fmt in ROWS:
         cells = [fmt.format(r[key]) if r.get(key) is not None else "n/a" for r in results]
         print(f"| {label} | " + " | ".join(cells) + " |")

@@ -300,6 +300,9 @@ def summarise(raw: dict[str, Any], notes: list[str]) -> dict[str, Any]:
         "sim_step_ms": sim_step,
         "outside_sim_step_ms": outside,
         "pressure_iterations_mean": pressure_iters,
+        # mean over every 10th step of mean_i max(rho_i / rho0 - 1, 0), the summation
+        # densities of the step (SPlisHSPlasH computes them at the step's start)
+        "density_error_mean": _mean(raw.get("density_errors") or []),
         "divergence_iterations_mean": divergence_iters,
         "first_step_ms": wall[0] if wall else None,
         "timers_ms_per_step": timers,
