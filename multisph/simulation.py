@@ -10,6 +10,7 @@ from __future__ import annotations
 import time as _time
 from contextlib import contextmanager
 
+import numba
 import numpy as np
 
 from multisph.boundary import build_boundary, sample_boundaries
@@ -30,6 +31,29 @@ from multisph.state import ParticleState
 from multisph.tension import build_tension_models
 from multisph.viscosity import VISCOSITY_MODELS
 
+SERIAL_BELOW = 400
+"""Fluid particle count below which a step runs on one thread. Measured on 2 cores (2D WCSPH
+tank, 2026-12-12): with 100 fluid particles one and two threads take 181 and 183 us per step,
+with 400 279 and 260 us; on a loaded machine two threads took 1.5-22 ms per step of a
+360-particle tank where one took 0.55-0.85 ms (OpenMP threads wait on each other at every
+parallel loop)."""
+
+
+@contextmanager
+def _numba_threads(count: int | None):
+    """Run the block with ``count`` Numba threads (None: as configured), then restore."""
+    if count is None:
+        yield
+        return
+    before = numba.get_num_threads()
+    if before == count:
+        yield
+        return
+    numba.set_num_threads(count)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 class BlowUpError(RuntimeError):
     """The state became non-finite or faster than the scene's speed bound."""
@@ -258,7 +282,15 @@ class Simulation:
             self.removed_count += removed
 
     def step(self) -> dict:
-        """One time step; returns its figures (dt, iterations...). Raises BlowUpError."""
+        """One time step; returns its figures (dt, iterations...). Raises BlowUpError.
+
+        Scenes with fewer than :data:`SERIAL_BELOW` fluid particles step on one thread: there
+        the start of every parallel loop costs more than it shares out.
+        """
+        with _numba_threads(1 if self.state.count < SERIAL_BELOW else None):
+            return self._step()
+
+    def _step(self) -> dict:
         if not self._prepared:
             self.prepare()
         info = self.solver.step(self)

@@ -5,7 +5,8 @@ constant-density solver that removes the density error predicted after the step.
 a Jacobi-like update with the precomputed DFSPH factor alpha_i and are warm-started with the
 stiffness accumulated in the previous step. Tolerances are in percent, as in SPlisHSPlasH:
 the mean relative density error ``max_density_error`` and the mean relative density change per
-step ``max_divergence_error``.
+step ``max_divergence_error``, each measured, as there, on the residual an iteration starts from
+(the iteration's update is applied after the check, so the state left is one update further).
 
 With the divergence solver and warm starts on (the defaults), the factor alpha_i is computed in
 the divergence solve's warm-start pass instead of a pass of its own: after :meth:`prepare`,
@@ -79,18 +80,23 @@ class DFSPH(PressureSolver):
         if not self.clamp_negative:
             return self._solve_conjugate_gradient(sim, dt, use_density, tolerance, total,
                                                   min_iterations)
+        # One iteration, as SPlisHSPlasH counts it (TimeStepDFSPH::pressureSolveIteration):
+        # the residual of the current velocities gives the error and the update, and the update
+        # is applied; the solve stops once an iteration's error is within tolerance. The last
+        # update is applied without a further check, which saves one pass over the pairs per
+        # solve against checking after each update.
         iterations = 0
         while True:
             error = dfsph_stiffness(
                 s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs, dt,
                 use_density, self.clamp_negative, min_neighbors, self.relaxation, k,
             )
-            converged = error <= tolerance and iterations >= min_iterations
-            if converged or iterations >= self.max_iterations:
-                return iterations, error
             add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             total += k
             iterations += 1
+            converged = error <= tolerance and iterations >= min_iterations
+            if converged or iterations >= self.max_iterations:
+                return iterations, error
 
     def _solve_conjugate_gradient(self, sim, dt, use_density, tolerance, total,
                                   min_iterations):

@@ -67,11 +67,27 @@ class WCSPH(PressureSolver):
                        self.clamp_negative, self.background_pressure, s.pressure, self._k)
 
     def sound_speed(self, sim) -> float:
-        """c = max_i sqrt(B_i gamma / rho0_i), the speed of sound of the Tait equation."""
+        """The speed of sound that bounds the time step.
+
+        Tait: c_i = sqrt(gamma B_i / rho0_i) per phase, so max over the phases. With the
+        density-contrast formulation the phases are also coupled through the number density:
+        moving a light particle i changes a heavy neighbour j's rho~_j = m_j delta_j, hence its
+        pressure by gamma B_j d delta_j / delta_j, and that pressure accelerates i with
+        1 / rho0_i (Solenthaler & Pajarola 2008, eq. 6 divided by m_i). The light particle
+        then oscillates with c^2 = gamma B_j / rho0_i, and the bound is
+        c = sqrt(gamma max B / min rho0): with one speed of sound c0 for all phases that is
+        c0 sqrt(rho0_max / rho0_min), 31.6 c0 at 1:1000 (a step of 0.4 d / c0 blew up there
+        within 0.03 s). The standard formulation's heavy neighbours enter the light particle's
+        density by their mass, so each phase keeps its own sound speed.
+        """
+        rest = sim.state.rest_density
+        lightest = float(np.min(rest)) if sim.state.count else 1.0
+        heaviest = float(np.max(rest)) if sim.state.count else 1.0
+        coupled = sim.formulation.name == "density_contrast"
         if self.speed_of_sound is not None:
-            return self.speed_of_sound
-        rho0 = float(np.min(sim.state.rest_density)) if sim.state.count else 1.0
-        return float(np.sqrt(self.stiffness * self.exponent / rho0))
+            c = self.speed_of_sound
+            return c * float(np.sqrt(heaviest / lightest)) if coupled else c
+        return float(np.sqrt(self.stiffness * self.exponent / lightest))
 
     def time_step_limit(self, sim) -> float:
         """Acoustic CFL condition dt <= 0.4 d / c (Monaghan 1992), d the particle diameter."""

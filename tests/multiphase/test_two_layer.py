@@ -66,11 +66,14 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     ("profile", "iisph", 1000): "band error 8.2 %",
     ("continuity", "iisph", 1000): "jump -28 %",
     ("density", "iisph", 1000): "max 3.6 % (limit 1 %)",
-    ("continuity", "wcsph_sound_speed", 10): "jump +7.4 %",
-    ("continuity", "wcsph_sound_speed", 100): "jump -17.7 %",
-    ("speed", "wcsph_sound_speed", 100): "4.7 cm/s",
-    **{(check, "wcsph_sound_speed", 1000): "blows up at t = 0.026 s (125 m/s)"
-       for check in ("profile", "continuity", "flat", "density", "speed")},
+    # WCSPH with the time step of the coupled sound speed (session 5; before it, 1:10 missed
+    # continuity by +7.4 %, 1:100 reached 4.7 cm/s and 1:1000 blew up at t = 0.026 s)
+    ("profile", "wcsph_sound_speed", 100): "band error 7.3 %",
+    ("continuity", "wcsph_sound_speed", 100): "jump -26 %",
+    ("density", "wcsph_sound_speed", 100): "max 2.8 %",
+    ("profile", "wcsph_sound_speed", 1000): "band error 13 %",
+    ("continuity", "wcsph_sound_speed", 1000): "jump -29 %",
+    ("density", "wcsph_sound_speed", 1000): "max 1.9 %",
 }
 
 
@@ -85,10 +88,18 @@ def near_interface(result, support):
     return np.abs(y - interface_height(result)[0].mean()) < support
 
 
+# WCSPH at 1:1000 steps at 0.4 d / (c0 sqrt(1000)) = 6.3 us: 522 k steps to settle, 196 s in
+# the suite (session 5), so it runs only with --run-slow. Measured then: band error 13 %, jump
+# -29 %, interface flat (std 0.18 spacings), interface density 1.9 %, max speed 0.24 cm/s.
+SLOW = {("wcsph_sound_speed", 1000): "522 k steps of 6.3 us to settle, 196 s"}
+
+
 def _case(check):
     params = []
     for solver, ratio in CASES:
         marks = []
+        if (solver, ratio) in SLOW:
+            marks.append(pytest.mark.slow(reason=SLOW[(solver, ratio)]))
         if (check, solver, ratio) in NOT_REACHED:
             marks.append(pytest.mark.xfail(strict=False, reason="not reached: "
                                            + NOT_REACHED[(check, solver, ratio)]))
@@ -148,6 +159,20 @@ def test_standard_formulation_falsifies_interface_density():
         errors[formulation] = np.abs(s.density[light] / s.rest_density[light] - 1.0).max()
     assert errors["standard"] > 0.10, errors
     assert errors["density_contrast"] < 1e-6, errors
+
+
+def test_wcsph_density_contrast_time_step_couples_the_phases():
+    """One speed of sound c0 = 40 m/s for all phases, 1:1000: with density contrast a light
+    particle next to heavy ones feels their pressure stiffness over its own rest density, so
+    the acoustic bound is 0.4 d / (c0 sqrt(rho_h / rho_l)) (:meth:`WCSPH.sound_speed`). With
+    0.4 d / c0 this tank blew up at t = 0.026 s (125 m/s); now it stays calm (0.1 m/s
+    measured at 0.05 s, while the heavy layer compresses under its weight)."""
+    sim = Simulation(two_layer_scene(1000.0, "wcsph_sound_speed"))
+    max_speed = 0.0
+    while sim.time < 0.1:
+        max_speed = max(max_speed, sim.step()["max_speed"])
+    assert sim.dt == pytest.approx(0.4 * SPACING / (40.0 * np.sqrt(1000.0)), rel=1e-9)
+    assert max_speed < 0.1 * np.sqrt(GRAVITY * 2 * LAYER), max_speed
 
 
 def test_standard_formulation_blows_up_wcsph():
