@@ -105,6 +105,8 @@ def _derived(r: dict) -> dict:
     # multisph counts the steps after the first; SPlisHSPlasH's count includes the first
     timed = steps if r["simulator"] == "multisph" else steps - 1
     r["mps"] = (r.get("particle_steps_per_s") or 0.0) / 1e6
+    error = r.get("density_error_mean")
+    r["density_error_pct"] = None if error is None else 100.0 * error
     if r.get("ms_per_step") is not None:
         r["wall_s"] = r["ms_per_step"] * timed / 1e3
     if r.get("pressure_ms") is not None and r.get("mean_pressure_iterations"):

@@ -46,11 +46,16 @@ SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 # 3.5 s). After 1.5 s, the settling time used before, DFSPH's speeds were 2.8-3.6 cm/s at 1:10
 # and 1:100 (limit 2.2).
 NOT_REACHED: dict[tuple[str, str, int], str] = {
+    # the two wall columns: the heavy layer climbs both walls by 1.5 spacings (session 5;
+    # the interior columns alternate by +-0.25 spacings, the lattice's stagger)
     ("flat", "dfsph", 2): "interface height std 0.68 spacings (limit 0.5)",
-    ("continuity", "dfsph", 10): "jump -6.6 % of p_I + rho_h g h (limit 5 %)",
-    ("continuity", "dfsph", 100): "jump -13.8 %",
-    ("continuity", "dfsph", 1000): "jump -17.4 %",
-    ("density", "dfsph", 1000): "max 0.89 % (limit 1 %), borderline",
+    # session 5 (DFSPH iterations checked as SPlisHSPlasH checks them); session 4: -6.6 %,
+    # -13.8 %, -17.4 %
+    ("continuity", "dfsph", 10): "jump -10.4 % of p_I + rho_h g h (limit 5 %)",
+    ("continuity", "dfsph", 100): "jump -15.1 %",
+    ("continuity", "dfsph", 1000): "jump -22.3 %",
+    ("density", "dfsph", 1000): "max 0.89 % in session 4, 0.70 % in session 5 (limit 1 %), "
+                                "borderline",
     # chaotic at 1:1000: the same code gave 4.1 % and 1.4 cm/s here, 5.9 % and 5.4 cm/s in a
     # fresh clone (a burst of the settling flow, as at 3.75 s in the README's time series)
     ("profile", "dfsph", 1000): "band error 4.1 % in one run, 5.9 % in another (limit 5 %)",
