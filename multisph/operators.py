@@ -10,6 +10,9 @@ volume, not by one phase's density.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -72,8 +75,18 @@ def dfsph_factor(mass, rest_density, scale, f_start, f_end, f_index, f_grad, b_v
     from the last sum.
     """
     for i in nb.prange(factor.shape[0]):
-        _pressure_pass(i, False, True, factor, mass, rest_density, scale, f_start, f_end,
-                       f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, 0.0,
+        _pressure_pass(i, False, True, False, factor, mass, rest_density, scale, f_start,
+                       f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, 0.0,
+                       f_grad[:0], factor)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def dfsph_factor_weighted(mass, rest_density, scale, f_start, f_end, f_index, f_grad, b_volume,
+                          b_start, b_end, b_index, b_grad, factor):
+    """:func:`dfsph_factor` of the density-weighted pair pressure (:func:`_pressure_pass`)."""
+    for i in nb.prange(factor.shape[0]):
+        _pressure_pass(i, False, True, True, factor, mass, rest_density, scale, f_start,
+                       f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, 0.0,
                        f_grad[:0], factor)
 
 
@@ -83,6 +96,15 @@ def _factor_from_sums(scale_i, mass_i, g0, g1, g2, b0, b1, b2, squares):
     c = BOUNDARY_PRESSURE_FACTOR
     total = scale_i * ((g0 + c * b0) * (g0 + b0) + (g1 + c * b1) * (g1 + b1)
                        + (g2 + c * b2) * (g2 + b2)) + mass_i * squares
+    return 1.0 / total if total > 0.0 else 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def _factor_from_sums_weighted(scale_i, mass_i, g0, g1, g2, h0, h1, h2, b0, b1, b2, squares):
+    """alpha_i of the weighted pass (:func:`_pressure_pass`): H_f where k_i moves i."""
+    c = BOUNDARY_PRESSURE_FACTOR
+    total = scale_i * ((h0 + c * b0) * (g0 + b0) + (h1 + c * b1) * (g1 + b1)
+                       + (h2 + c * b2) * (g2 + b2)) + mass_i * squares
     return 1.0 / total if total > 0.0 else 0.0
 
 
@@ -171,9 +193,22 @@ def add_pressure_acceleration(
     (scale = dt), WCSPH to accelerations (scale = 1).
     """
     for i in nb.prange(out.shape[0]):
-        _pressure_pass(i, True, False, stiffness, mass, rest_density, force_scale, f_start,
-                       f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, scale,
-                       out, out[:0, 0])
+        _pressure_pass(i, True, False, False, stiffness, mass, rest_density, force_scale,
+                       f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                       scale, out, out[:0, 0])
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def add_pressure_acceleration_weighted(
+    stiffness, mass, rest_density, force_scale, f_start, f_end, f_index, f_grad, b_volume, b_start,
+    b_end, b_index, b_grad, scale, out,
+):
+    """:func:`add_pressure_acceleration` with Hu & Adams' (2006) density-weighted pair
+    pressure (:func:`_pressure_pass`)."""
+    for i in nb.prange(out.shape[0]):
+        _pressure_pass(i, True, False, True, stiffness, mass, rest_density, force_scale,
+                       f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                       scale, out, out[:0, 0])
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -185,23 +220,67 @@ def add_pressure_acceleration_and_factor(
     :func:`dfsph_factor` (same mass, rest density and scale) on the way: DFSPH's first warm
     start of a step saves that pass over the pairs (7.6 to 4.5 ms for both at 60 k)."""
     for i in nb.prange(out.shape[0]):
-        _pressure_pass(i, True, True, stiffness, mass, rest_density, force_scale, f_start,
-                       f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad, scale,
-                       out, factor)
+        _pressure_pass(i, True, True, False, stiffness, mass, rest_density, force_scale,
+                       f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                       scale, out, factor)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def add_pressure_acceleration_and_factor_weighted(
+    stiffness, mass, rest_density, force_scale, f_start, f_end, f_index, f_grad, b_volume, b_start,
+    b_end, b_index, b_grad, scale, out, factor,
+):
+    """:func:`add_pressure_acceleration_and_factor` of the density-weighted pair pressure."""
+    for i in nb.prange(out.shape[0]):
+        _pressure_pass(i, True, True, True, stiffness, mass, rest_density, force_scale,
+                       f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
+                       scale, out, factor)
+
+
+class PressurePasses(NamedTuple):
+    """The pressure passes of one pair pressure: plain (k_i + k_j) or density-weighted."""
+
+    accelerate: Callable
+    accelerate_and_factor: Callable
+    factor: Callable
+
+
+PLAIN_PASSES = PressurePasses(add_pressure_acceleration, add_pressure_acceleration_and_factor,
+                              dfsph_factor)
+WEIGHTED_PASSES = PressurePasses(add_pressure_acceleration_weighted,
+                                 add_pressure_acceleration_and_factor_weighted,
+                                 dfsph_factor_weighted)
+
+
+def pressure_passes(fields) -> PressurePasses:
+    """The passes for a formulation's fields (``fields.density_weighted``)."""
+    return WEIGHTED_PASSES if fields.density_weighted else PLAIN_PASSES
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _pressure_pass(i, accelerate, with_factor, stiffness, mass, rest_density, force_scale,
-                   f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index, b_grad,
-                   scale, out, factor):
+def _pressure_pass(i, accelerate, with_factor, weighted, stiffness, mass, rest_density,
+                   force_scale, f_start, f_end, f_index, f_grad, b_volume, b_start, b_end, b_index,
+                   b_grad, scale, out, factor):
     """One particle of the passes over its pairs that :func:`add_pressure_acceleration`,
     :func:`add_pressure_acceleration_and_factor` and :func:`dfsph_factor` make: the pressure
     acceleration (``accelerate``), the DFSPH factor (``with_factor``) or both. The flags are
     constants of each caller, so the branches on them vanish (a run-time flag stopped the
     loop's vectorisation: 2.9 to 4.2 ms per pass). ``out`` gives the dimension even when empty.
+
+    ``weighted``: the pair's stiffness is Hu & Adams' (2006) inter-particle average
+    2 (s_i k_i + s_j k_j) / (s_i + s_j) instead of k_i + k_j (with s = 1 / rho0 under density
+    contrast: (rho0_j p_i + rho0_i p_j) / (rho0_i + rho0_j), their eq. 9 with the densities at
+    rest), and the factor is the diagonal of that operator: k_i enters pair ij with
+    beta_ij = 2 s_i / (s_i + s_j), so alpha_i = 1 / (s_i (H_f + c G_b) . (G_f + G_b)
+    + m_i sum_j s_j beta_ij m_j |grad W_ij|^2) with H_f = sum_j beta_ij m_j grad W_ij. Equal
+    scales give beta = 1 and the plain pass.
     """
     dim = out.shape[1]
     ki = stiffness[i] if accelerate else 0.0
+    si_pair = force_scale[i]
+    h0 = 0.0
+    h1 = 0.0
+    h2 = 0.0
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -214,17 +293,36 @@ def _pressure_pass(i, accelerate, with_factor, stiffness, mass, rest_density, fo
         gx = f_grad[s, 0]
         gy = f_grad[s, 1] if dim > 1 else gx * 0
         gz = f_grad[s, 2] if dim > 2 else gx * 0
-        if accelerate:
-            c = mass[j] * (ki + stiffness[j])
-            a0 += c * gx
-            a1 += c * gy
-            a2 += c * gz
-        if with_factor:
-            m = mass[j]
-            g0 += m * gx
-            g1 += m * gy
-            g2 += m * gz
-            squares += force_scale[j] * m * (gx * gx + gy * gy + gz * gz)
+        if weighted:
+            sj = force_scale[j]
+            inverse = 1.0 / (si_pair + sj)
+            if accelerate:
+                c = mass[j] * 2.0 * (ki * si_pair + stiffness[j] * sj) * inverse
+                a0 += c * gx
+                a1 += c * gy
+                a2 += c * gz
+            if with_factor:
+                m = mass[j]
+                g0 += m * gx
+                g1 += m * gy
+                g2 += m * gz
+                hm = 2.0 * si_pair * inverse * m
+                h0 += hm * gx
+                h1 += hm * gy
+                h2 += hm * gz
+                squares += sj * hm * (gx * gx + gy * gy + gz * gz)
+        else:
+            if accelerate:
+                c = mass[j] * (ki + stiffness[j])
+                a0 += c * gx
+                a1 += c * gy
+                a2 += c * gz
+            if with_factor:
+                m = mass[j]
+                g0 += m * gx
+                g1 += m * gy
+                g2 += m * gz
+                squares += force_scale[j] * m * (gx * gx + gy * gy + gz * gz)
     cb = BOUNDARY_PRESSURE_FACTOR * rest_density[i] * ki
     b0 = 0.0
     b1 = 0.0
@@ -244,7 +342,12 @@ def _pressure_pass(i, accelerate, with_factor, stiffness, mass, rest_density, fo
             b1 += m * gy
             b2 += m * gz
     if with_factor:
-        factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, b0, b1, b2, squares)
+        if weighted:
+            factor[i] = _factor_from_sums_weighted(force_scale[i], mass[i], g0, g1, g2, h0, h1,
+                                                   h2, b0, b1, b2, squares)
+        else:
+            factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, b0, b1, b2,
+                                          squares)
     if accelerate:
         si = scale * force_scale[i]
         out[i, 0] -= si * a0

@@ -60,6 +60,15 @@ MULTIPHASE_BASE = {
      "positive wavelength"),
     ({"pressure": {"solver": "wcsph", "stiffness": 1e5, "sound_speed": 40.0}},
      "[pressure] sound_speed = 40.0: give either stiffness"),
+    ({"multiphase": {"interface_pressure": "hu2006"}},
+     "[multiphase] interface_pressure = 'hu2006': allowed values are 'solenthaler2008', "
+     "'hu_adams2006'"),
+    ({"multiphase": {"formulation": "standard", "interface_pressure": "hu_adams2006"}},
+     "[multiphase] interface_pressure = 'hu_adams2006': applies to formulation = "
+     "'density_contrast' only"),
+    ({"multiphase": {"interface_pressure": "hu_adams2006"},
+      "pressure": {"solver": "dfsph", "clamp_negative": False}},
+     "[multiphase] interface_pressure = 'hu_adams2006': needs [pressure] clamp_negative = true"),
     ({"shifting": {"method": "xu2009"}},
      "[shifting] method = 'xu2009': allowed values are 'none', 'lind2012'"),
     ({"shifting": {"method": "lind2012", "max_shift": 2.0}},

@@ -29,6 +29,8 @@ class SolverFields(NamedTuple):
     density: np.ndarray  # the density the solvers keep at ``rest``
     rest: np.ndarray  # its rest value (also the weight of boundary volumes)
     scale: np.ndarray  # factor of force-per-mass terms (pressure, viscosity, tension)
+    # pairs take Hu & Adams' density-weighted pressure (multisph.operators._pressure_pass)
+    density_weighted: bool = False
 
 
 class Formulation:

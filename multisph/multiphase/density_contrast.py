@@ -19,6 +19,14 @@ scaled by 1 / rho0_i. That is what this class provides; the implicit solvers (DF
 r_i = 1 for every phase, which is the density-contrast formulation inside the implicit solver
 that the tutorial describes (section 6.1). The viscosity of eq. 8 is evaluated with Morris'
 gradient form of the Laplacian (Morris et al. 1997, eq. 8) on the same volumes.
+
+``[multiphase] interface_pressure = "hu_adams2006"`` replaces the pair's p_i + p_j (eq. 6) by
+Hu & Adams' (2006, J. Comput. Phys. 213, eq. 9) inter-particle pressure
+2 (rho0_j p_i + rho0_i p_j) / (rho0_i + rho0_j): a light particle next to heavy ones then feels
+its own pressure, not theirs, so the pressure stays continuous across an interface instead of
+bending over a support radius (measured on the two-layer tanks, tests/multiphase). Equal
+densities give eq. 6 back. The DFSPH factor follows the changed operator; the conjugate-gradient
+path, which needs a symmetric operator, does not take it.
 """
 
 from __future__ import annotations
@@ -48,4 +56,5 @@ class DensityContrast(Formulation):
         relative = sim.scratch("relative_density", s.density)
         self._density(sim, weight, ones, relative)
         np.multiply(relative, s.rest_density, out=s.density)  # rho~ = m delta = rho0 r
-        return SolverFields(weight, relative, ones, scale)
+        return SolverFields(weight, relative, ones, scale,
+                            self.settings.get("interface_pressure") == "hu_adams2006")

@@ -19,10 +19,9 @@ import numpy as np
 
 from multisph.operators import (
     add_pressure_acceleration,
-    add_pressure_acceleration_and_factor,
     density_change,
-    dfsph_factor,
     dfsph_stiffness,
+    pressure_passes,
 )
 from multisph.pressure.base import PressureSolver
 
@@ -50,7 +49,8 @@ class DFSPH(PressureSolver):
         # start computes it on the way (one pass fewer per step); otherwise it is computed here.
         self._factor_pending = self.divergence_solver and self.warm_start
         if not self._factor_pending:
-            dfsph_factor(f.weight, f.rest, f.scale, *sim.pair_arrays(), sim.state.dfsph_factor)
+            pressure_passes(f).factor(f.weight, f.rest, f.scale, *sim.pair_arrays(),
+                                      sim.state.dfsph_factor)
 
     def _solve(self, sim, dt: float, use_density: bool) -> tuple[int, float]:
         """Iterate until the mean error is below tolerance; returns (iterations, error)."""
@@ -59,17 +59,17 @@ class DFSPH(PressureSolver):
         total = s.density_stiffness if use_density else s.divergence_stiffness
         k = sim.scratch("dfsph_stiffness", total)
         pairs = sim.pair_arrays()
+        passes = pressure_passes(f)
         if self.warm_start:
             # Half of the last step's stiffness, as in SPlisHSPlasH: a full warm start cannot be
             # undone by the compression-only (clamped) source at a free surface.
             total *= 0.5
             if self._factor_pending:
-                add_pressure_acceleration_and_factor(total, f.weight, f.rest, f.scale, *pairs, dt,
-                                                     s.velocity, s.dfsph_factor)
+                passes.accelerate_and_factor(total, f.weight, f.rest, f.scale, *pairs, dt,
+                                             s.velocity, s.dfsph_factor)
                 self._factor_pending = False
             else:
-                add_pressure_acceleration(total, f.weight, f.rest, f.scale, *pairs, dt,
-                                          s.velocity)
+                passes.accelerate(total, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
         else:
             total[:] = 0.0
         tolerance = self.max_density_error if use_density else self.max_divergence_error
@@ -91,7 +91,7 @@ class DFSPH(PressureSolver):
                 s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs, dt,
                 use_density, self.clamp_negative, min_neighbors, self.relaxation, k,
             )
-            add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
+            passes.accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             total += k
             iterations += 1
             converged = error <= tolerance and iterations >= min_iterations

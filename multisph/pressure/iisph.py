@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numba as nb
 
-from multisph.operators import FASTMATH, _density_change, add_pressure_acceleration
+from multisph.operators import FASTMATH, _density_change, pressure_passes
 from multisph.pressure.dfsph import DFSPH
 
 
@@ -79,10 +79,11 @@ class IISPH(DFSPH):
     def _solve_pressure(self, sim, dt: float) -> tuple[int, float]:
         s, f = sim.state, sim.fields
         pairs = sim.pair_arrays()
+        accelerate = pressure_passes(f).accelerate
         k = s.density_stiffness
         if self.warm_start:
             k *= 0.5  # p_i^0 = 0.5 p_i(t - dt), Ihmsen et al. 2014 sec. 3.3
-            add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
+            accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
         else:
             k[:] = 0.0
         change = sim.scratch("iisph_change", k)
@@ -92,7 +93,7 @@ class IISPH(DFSPH):
                                         *pairs, dt, self.clamp_negative, self.relaxation, k,
                                         change)
             # the velocities now lag the pressures by this sweep's change: apply it
-            add_pressure_acceleration(change, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
+            accelerate(change, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             iterations += 1
             converged = error <= self.max_density_error and iterations >= self.min_iterations
             if converged or iterations >= self.max_iterations:

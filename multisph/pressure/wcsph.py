@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from multisph.operators import add_pressure_acceleration
+from multisph.operators import pressure_passes
 from multisph.pressure.base import PressureSolver
 
 
@@ -78,16 +78,24 @@ class WCSPH(PressureSolver):
         c = sqrt(gamma max B / min rho0): with one speed of sound c0 for all phases that is
         c0 sqrt(rho0_max / rho0_min), 31.6 c0 at 1:1000 (a step of 0.4 d / c0 blew up there
         within 0.03 s). The standard formulation's heavy neighbours enter the light particle's
-        density by their mass, so each phase keeps its own sound speed.
+        density by their mass, so each phase keeps its own sound speed, and so does Hu & Adams'
+        pair pressure (``interface_pressure = "hu_adams2006"``), up to sqrt(beta) < sqrt(2).
         """
         rest = sim.state.rest_density
         lightest = float(np.min(rest)) if sim.state.count else 1.0
         heaviest = float(np.max(rest)) if sim.state.count else 1.0
-        coupled = sim.formulation.name == "density_contrast"
+        contrast = sim.formulation.name == "density_contrast"
+        weighted = sim.formulation.settings.get("interface_pressure") == "hu_adams2006"
+        # Hu & Adams' pair pressure gives a light particle its own pressure with weight up to
+        # beta = 2 rho0_h / (rho0_h + rho0_l) < 2 and its heavy neighbour's with 2 rho0_l /
+        # (rho0_h + rho0_l): no coupling, and a stiffness at most beta times its own
+        boost = 2.0 * heaviest / (heaviest + lightest) if contrast and weighted else 1.0
         if self.speed_of_sound is not None:
             c = self.speed_of_sound
-            return c * float(np.sqrt(heaviest / lightest)) if coupled else c
-        return float(np.sqrt(self.stiffness * self.exponent / lightest))
+            if contrast and not weighted:
+                return c * float(np.sqrt(heaviest / lightest))
+            return c * float(np.sqrt(boost))
+        return float(np.sqrt(boost * self.stiffness * self.exponent / lightest))
 
     def time_step_limit(self, sim) -> float:
         """Acoustic CFL condition dt <= 0.4 d / c (Monaghan 1992), d the particle diameter."""
@@ -99,7 +107,7 @@ class WCSPH(PressureSolver):
             sim.non_pressure_acceleration()
         with sim.timer("pressure"):
             f = sim.fields
-            add_pressure_acceleration(self._k, f.weight, f.rest, f.scale, *sim.pair_arrays(),
+            pressure_passes(f).accelerate(self._k, f.weight, f.rest, f.scale, *sim.pair_arrays(),
                                       1.0, s.acceleration)
         with sim.timer("other"):
             dt = sim.choose_time_step()

@@ -90,6 +90,9 @@ SHIFTING_KEYS = {
 }
 MULTIPHASE_KEYS = {
     "formulation": ("choice", "density_contrast", ("density_contrast", "standard")),
+    # the pair pressure of density contrast: p_i + p_j (Solenthaler & Pajarola 2008, eq. 6) or
+    # the density-weighted average of Hu & Adams 2006 (eq. 9)
+    "interface_pressure": ("choice", "solenthaler2008", ("solenthaler2008", "hu_adams2006")),
 }
 OUTPUT_KEYS = {
     "fps": ("float", 25.0, "positive"),
@@ -484,6 +487,14 @@ def validate(data: dict, source: str) -> dict:
     out["viscosity"] = v.section("[viscosity]", data.get("viscosity", {}), VISCOSITY_KEYS)
     out["shifting"] = v.section("[shifting]", data.get("shifting", {}), SHIFTING_KEYS)
     out["multiphase"] = v.section("[multiphase]", data.get("multiphase", {}), MULTIPHASE_KEYS)
+    if out["multiphase"]["interface_pressure"] == "hu_adams2006":
+        if out["multiphase"]["formulation"] != "density_contrast":
+            v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
+                   "applies to formulation = 'density_contrast' only")
+        if solver in ("dfsph", "iisph") and not out["pressure"]["clamp_negative"]:
+            v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
+                   "needs [pressure] clamp_negative = true: the conjugate-gradient solve of "
+                   "clamp_negative = false needs the symmetric pair pressure 'solenthaler2008'")
     out["boundary_handling"] = v.section("[boundary_handling]",
                                          data.get("boundary_handling", {}),
                                          BOUNDARY_HANDLING_KEYS)

@@ -26,6 +26,11 @@ SOLVERS = {
     # one speed of sound for all phases: a 3x (1:10) larger time step than one B
     "wcsph_sound_speed": {"solver": "wcsph", "sound_speed": 40.0},
 }
+# the same solvers with Hu & Adams' (2006) density-weighted pair pressure
+INTERFACE_PRESSURE = {f"{name}_hu_adams": "hu_adams2006" for name in ("dfsph", "iisph", "wcsph")}
+SOLVERS["dfsph_hu_adams"] = SOLVERS["dfsph"]
+SOLVERS["iisph_hu_adams"] = SOLVERS["iisph"]
+SOLVERS["wcsph_hu_adams"] = SOLVERS["wcsph_sound_speed"]
 
 
 def two_layer_scene(ratio: float, solver: str, formulation: str = "density_contrast",
@@ -39,7 +44,8 @@ def two_layer_scene(ratio: float, solver: str, formulation: str = "density_contr
         "pressure": SOLVERS[solver],
         "viscosity": ({"method": "morris1997"} if viscosity > 0.0
                       else {"method": "xsph", "xsph_factor": 0.05}),
-        "multiphase": {"formulation": formulation},
+        "multiphase": {"formulation": formulation,
+                       "interface_pressure": INTERFACE_PRESSURE.get(solver, "solenthaler2008")},
         "materials": [{"name": "heavy", "density": HEAVY, "viscosity": viscosity},
                       {"name": "light", "density": HEAVY / ratio, "viscosity": viscosity}],
         "fluid_blocks": [

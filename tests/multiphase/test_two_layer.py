@@ -32,7 +32,12 @@ from multisph import Simulation
 CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
          ("iisph", 2), ("iisph", 10), ("iisph", 100), ("iisph", 1000),
          ("wcsph_sound_speed", 2), ("wcsph_sound_speed", 10), ("wcsph_sound_speed", 100),
-         ("wcsph_sound_speed", 1000)]
+         ("wcsph_sound_speed", 1000),
+         # Hu & Adams' (2006) density-weighted pair pressure ([multiphase] interface_pressure)
+         ("dfsph_hu_adams", 2), ("dfsph_hu_adams", 10), ("dfsph_hu_adams", 100),
+         ("dfsph_hu_adams", 1000),
+         ("wcsph_hu_adams", 2), ("wcsph_hu_adams", 10), ("wcsph_hu_adams", 100),
+         ("wcsph_hu_adams", 1000)]
 SPEED_LIMIT = 0.01 * np.sqrt(GRAVITY * 2 * LAYER)
 
 # Targets not reached, with the figures measured (2026-12-12, 3 s of settling; two repeated
@@ -79,6 +84,26 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     ("profile", "wcsph_sound_speed", 1000): "band error 13 %",
     ("continuity", "wcsph_sound_speed", 1000): "jump -29 %",
     ("density", "wcsph_sound_speed", 1000): "max 1.9 %",
+    # Hu & Adams' pair pressure (session 5): continuity +0.5 / +5.1 / -1.4 % where the plain
+    # pair gave -10.4 / -15.1 / -22.3 % (DFSPH 1:10 / 1:100 / 1:1000)
+    ("flat", "dfsph_hu_adams", 2): "interface height std 0.79 spacings",
+    ("continuity", "dfsph_hu_adams", 2): "jump -4.6 % in one run, -5.0 % in another "
+                                         "(limit 5 %), borderline",
+    # the same code gave other figures in another process (chaotic settling: the runs differ
+    # in the last bits from the start; session 5)
+    ("continuity", "dfsph_hu_adams", 100): "jump +5.1 % in one run, +11.0 % in another",
+    ("continuity", "dfsph_hu_adams", 1000): "jump -1.4 % in one run, +16.7 % in another",
+    ("speed", "dfsph_hu_adams", 10): "1.94 cm/s (limit 2.17), borderline",
+    ("speed", "dfsph_hu_adams", 100): "1.83 cm/s in one run, 3.9 cm/s in another",
+    ("speed", "dfsph_hu_adams", 1000): "4.1 cm/s",
+    # WCSPH with Hu & Adams' pair pressure keeps each phase's sound speed (23 k steps at 1:1000
+    # instead of 522 k); its light phase jitters at 1:100 and 1:1000
+    ("continuity", "wcsph_hu_adams", 100): "jump +11.6 %",
+    ("speed", "wcsph_hu_adams", 100): "5.4 cm/s",
+    ("continuity", "wcsph_hu_adams", 1000): "jump +18.4 %",
+    ("speed", "wcsph_hu_adams", 1000): "18 cm/s",
+    ("flat", "wcsph_hu_adams", 2): "interface height std 0.45 spacings (limit 0.5), borderline",
+    ("profile", "wcsph_hu_adams", 10): "band error 4.24 % (limit 5 %), borderline",
 }
 
 
