@@ -89,8 +89,8 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     ("flat", "dfsph_hu_adams", 2): "interface height std 0.79 spacings",
     ("continuity", "dfsph_hu_adams", 2): "jump -4.6 % in one run, -5.0 % in another "
                                          "(limit 5 %), borderline",
-    # the same code gave other figures in another process (chaotic settling: the runs differ
-    # in the last bits from the start; session 5)
+    # first figure with a cold Numba cache, second with a warm one: compiled and cached code
+    # differ in the last bits (measured by deleting the cache), and the settling is chaotic
     ("continuity", "dfsph_hu_adams", 100): "jump +5.1 % in one run, +11.0 % in another",
     ("continuity", "dfsph_hu_adams", 1000): "jump -1.4 % in one run, +16.7 % in another",
     ("speed", "dfsph_hu_adams", 10): "1.94 cm/s (limit 2.17), borderline",
