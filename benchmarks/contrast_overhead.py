@@ -17,16 +17,19 @@ for the same number of steps, each from t = 0 after one untimed warm-up step:
 * ``standard``: the single-phase scene with the standard formulation (mass-weighted sums).
 
 Every round makes a fresh Simulation of each variant in this process (the kernels are compiled
-once, before the first round) and steps the three in turn, --chunk steps each (rotating who goes
-first), so that the load of other processes on this shared machine hits all three alike; each
+once, before the first round) and steps them in turn, --chunk steps each (rotating who goes
+first), so that the load of other processes on this shared machine hits all of them alike; each
 chunk records the share of the cores other processes used meanwhile (/proc/stat), and a chunk is
-"quiet" when that share stays under 10 % in all three of its runs. Per chunk and per run: wall
+"quiet" when that share stays under 10 % in all of its runs. Per chunk and per run: wall
 ms per step, the phase times of Simulation.timings, and the time per solver iteration
 (pressure-solve time / pressure iterations): the two-phase flow differs, so its iteration counts
 may, and the per-iteration figure compares the work of equal iterations. A solve of n
-iterations makes n + 1 passes (the warm start and the final error check add one), so the time
-per pass, solve time / (n + 1), is given too: with fewer iterations the fixed pass weighs more
-per iteration. The overheads
+iterations makes 2 n + 1 passes (a residual and a pressure acceleration per iteration, and the
+warm start), so the time per pass, solve time / (2 n + 1), is given too: with fewer iterations
+the fixed pass weighs more per iteration. A fourth variant, ``two_phase_hu_adams``, is
+``two_phase`` with Hu & Adams' density-weighted pair pressure
+(``[multiphase] interface_pressure = "hu_adams2006"``); its cost against ``two_phase`` is
+printed last. The overheads
 two_phase / single (and two_phase / standard) are given as the median of the per-chunk ratios
 over the quiet chunks (the headline figure, against the target of 5 %), the ratio of the sums
 over those chunks, and the median of the per-round ratios of the whole runs. The figures go to
@@ -55,11 +58,11 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from double_dam_break_benchmark import QUIET, OtherLoad, wait_for_quiet  # noqa: E402
 
 TARGET_PERCENT = 5.0
-VARIANTS = ("single", "two_phase", "standard")
+VARIANTS = ("single", "two_phase", "standard", "two_phase_hu_adams")
 
 
 def scene_dicts(radius: float, second_density: float) -> dict[str, dict]:
-    """The three variants of the benchmark dam break as scene dicts."""
+    """The variants of the benchmark dam break as scene dicts."""
     path = ROOT / "examples" / "benchmark_dam_break_r0.0125.toml"
     base = tomllib.loads(path.read_text(encoding="utf-8"))
     base["simulation"]["particle_radius"] = radius
@@ -88,7 +91,11 @@ def scene_dicts(radius: float, second_density: float) -> dict[str, dict]:
     standard = copy.deepcopy(base)
     standard["name"] = f"contrast_overhead_standard_r{radius}"
     standard["multiphase"]["formulation"] = "standard"
-    return {"single": single, "two_phase": two, "standard": standard}
+
+    hu = copy.deepcopy(two)
+    hu["name"] = f"contrast_overhead_two_phase_hu_adams_r{radius}"
+    hu["multiphase"]["interface_pressure"] = "hu_adams2006"
+    return {"single": single, "two_phase": two, "standard": standard, "two_phase_hu_adams": hu}
 
 
 class Run:
@@ -165,10 +172,10 @@ def figures(chunks: list[dict]) -> dict:
         "mean_divergence_iterations": divergence_it / steps,
         "pressure_ms_per_iteration": 1e3 * t["pressure"] / max(pressure_it, 1),
         "divergence_ms_per_iteration": 1e3 * t["divergence"] / max(divergence_it, 1),
-        # a solve of n iterations makes n + 1 passes of each of its two kernels (the last
-        # error check and the warm start are the extra one): the work per pass
-        "pressure_ms_per_pass": 1e3 * t["pressure"] / (pressure_it + steps),
-        "divergence_ms_per_pass": 1e3 * t["divergence"] / (divergence_it + steps),
+        # a solve of n iterations makes 2 n + 1 passes over the pairs (n residuals, n pressure
+        # accelerations and the warm start): the work per pass
+        "pressure_ms_per_pass": 1e3 * t["pressure"] / (2 * pressure_it + steps),
+        "divergence_ms_per_pass": 1e3 * t["divergence"] / (2 * divergence_it + steps),
         "others_cpu_share": float(np.mean([c["others_cpu_share"] for c in chunks])),
     }
 
@@ -186,15 +193,15 @@ ROWS = [
     ("mean divergence iterations", "mean_divergence_iterations", "{:.2f}"),
     ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
     ("divergence ms / iteration", "divergence_ms_per_iteration", "{:.2f}"),
-    ("pressure ms / pass (n + 1 per solve)", "pressure_ms_per_pass", "{:.2f}"),
-    ("divergence ms / pass (n + 1 per solve)", "divergence_ms_per_pass", "{:.2f}"),
+    ("pressure ms / pass (2 n + 1 per solve)", "pressure_ms_per_pass", "{:.2f}"),
+    ("divergence ms / pass (2 n + 1 per solve)", "divergence_ms_per_pass", "{:.2f}"),
 ]
 OVERHEADS = [
     ("per step", "ms_per_step"),
     ("per pressure iteration", "pressure_ms_per_iteration"),
     ("per divergence iteration", "divergence_ms_per_iteration"),
-    ("per pressure pass (n + 1 per solve)", "pressure_ms_per_pass"),
-    ("per divergence pass (n + 1 per solve)", "divergence_ms_per_pass"),
+    ("per pressure pass (2 n + 1 per solve)", "pressure_ms_per_pass"),
+    ("per divergence pass (2 n + 1 per solve)", "divergence_ms_per_pass"),
     ("neighbour search per step", "neighbor_ms"),
 ]
 
@@ -220,7 +227,7 @@ def main() -> None:
                         help="steps each variant makes before the next one's turn")
     parser.add_argument("--second-density", type=float, default=500.0)
     parser.add_argument("--wait-quiet", type=float, default=0.0, metavar="SECONDS",
-                        help="before each chunk of the three variants wait up to this long for "
+                        help="before each chunk of the variants wait up to this long for "
                              "other processes to use under 10 %% of the cores")
     parser.add_argument("--output", type=Path, default=None)
     args = parser.parse_args()
@@ -235,7 +242,7 @@ def main() -> None:
         Run(scenes[name]).advance(1)
     gc.collect()
     runs: dict[str, list[dict]] = {name: [] for name in VARIANTS}
-    triples: list[dict[str, dict]] = []  # the three variants' figures of one chunk
+    triples: list[dict[str, dict]] = []  # the variants' figures of one chunk
     sizes = [args.chunk] * (args.steps // args.chunk) + [args.steps % args.chunk] * bool(
         args.steps % args.chunk)
     for i in range(args.rounds):
@@ -244,7 +251,7 @@ def main() -> None:
         for c, size in enumerate(sizes):
             if args.wait_quiet > 0:
                 wait_for_quiet(args.wait_quiet)
-            shift = (i + c) % 3
+            shift = (i + c) % len(VARIANTS)
             order = VARIANTS[shift:] + VARIANTS[:shift]  # rotate who goes first
             triple = {name: active[name].advance(size) for name in order}
             triples.append({"round": i, "chunk": c} | triple)
@@ -267,7 +274,7 @@ def main() -> None:
     which = (f"the {len(quiet)} quiet chunks (of {len(triples)})" if quiet
              else f"all {len(triples)} chunks (none quiet)")
     print(f"(a chunk is quiet when other processes used under {100 * QUIET:.0f} % of the cores "
-          "during each of its three runs)\n")
+          "during each of its runs)\n")
 
     print(f"## Sum over {which}")
     totals = {n: figures([t[n] for t in used]) for n in VARIANTS}
@@ -303,6 +310,15 @@ def main() -> None:
                             + ", ".join(f"{x:+.1f}" for x in row[b]["per_round_percent"]) + ")"
                             for b in ("single", "standard"))
         print(f"| {label} | {cells[0]} | {cells[1]} | {rounds} |")
+    print("\n## two_phase_hu_adams against two_phase (median of the per-chunk ratios over "
+          f"{which} / ratio of the sums)")
+    for label, key in OVERHEADS:
+        per_chunk = [_percent(figures([t["two_phase_hu_adams"]]), figures([t["two_phase"]]),
+                              key) for t in used]
+        hu = {"median_chunk_percent": float(np.median(per_chunk)),
+              "sum_percent": _percent(totals["two_phase_hu_adams"], totals["two_phase"], key)}
+        overheads.setdefault("hu_adams_vs_two_phase", {})[key] = hu
+        print(f"| {label} | {hu['median_chunk_percent']:+.1f} % | {hu['sum_percent']:+.1f} % |")
     step = overheads["ms_per_step"]["single"]["median_chunk_percent"]
     iteration = overheads["pressure_ms_per_iteration"]["single"]["median_chunk_percent"]
     verdict = "met" if step <= TARGET_PERCENT else "MISSED"
