@@ -41,6 +41,9 @@ import time
 from importlib import metadata
 from typing import Any
 
+# this script's folder is on sys.path: the benchmark's shared definitions (numpy only)
+from dam_break_benchmark import DENSITY_SAMPLE_EVERY, compression_error
+
 
 def _timing_totals(utilities: Any) -> dict[str, dict[str, float]]:
     """Return SPlisHSPlasH's timer accumulators summed by timer name."""
@@ -74,23 +77,18 @@ def _int_param(obj: Any, attr: str) -> int | None:
         return None
 
 
-DENSITY_SAMPLE_EVERY = 10
-"""Every this many steps the callback samples the density error (its cost is excluded)."""
-
-
 def _compression_error(sim: Any) -> float:
-    """Mean over all fluid particles of max(rho_i / rho0_i - 1, 0): the density error that
-    DFSPH's tolerance bounds, from the summation densities the step computed."""
+    """The benchmark's density error (:func:`dam_break_benchmark.compression_error`) over all
+    fluid models, from the summation densities SPlisHSPlasH computed for the step."""
     import numpy as np
 
-    total, count = 0.0, 0
+    density, rest = [], []
     for m in range(sim.numberOfFluidModels()):
         fm = sim.getFluidModel(m)
         n = int(fm.numActiveParticles())
-        rho = np.asarray(fm.getFieldBuffer("density"), dtype=np.float64).ravel()[:n]
-        total += float(np.maximum(rho / fm.getDensity0() - 1.0, 0.0).sum())
-        count += n
-    return total / max(count, 1)
+        density.append(np.asarray(fm.getFieldBuffer("density"), dtype=np.float64).ravel()[:n])
+        rest.append(np.full(n, fm.getDensity0()))
+    return compression_error(np.concatenate(density), np.concatenate(rest))
 
 
 def main(argv: list[str]) -> int:

@@ -91,17 +91,10 @@ def dfsph_factor_weighted(mass, rest_density, scale, f_start, f_end, f_index, f_
 
 
 @nb.njit(cache=True, inline="always")
-def _factor_from_sums(scale_i, mass_i, g0, g1, g2, b0, b1, b2, squares):
-    """alpha_i of :func:`dfsph_factor` from its sums G_f, G_b and sum_j s_j m_j |grad W|^2."""
-    c = BOUNDARY_PRESSURE_FACTOR
-    total = scale_i * ((g0 + c * b0) * (g0 + b0) + (g1 + c * b1) * (g1 + b1)
-                       + (g2 + c * b2) * (g2 + b2)) + mass_i * squares
-    return 1.0 / total if total > 0.0 else 0.0
-
-
-@nb.njit(cache=True, inline="always")
-def _factor_from_sums_weighted(scale_i, mass_i, g0, g1, g2, h0, h1, h2, b0, b1, b2, squares):
-    """alpha_i of the weighted pass (:func:`_pressure_pass`): H_f where k_i moves i."""
+def _factor_from_sums(scale_i, mass_i, g0, g1, g2, h0, h1, h2, b0, b1, b2, squares):
+    """alpha_i of :func:`dfsph_factor` from its sums G_f, G_b and sum_j s_j m_j |grad W|^2,
+    and H_f, the sum that k_i moves i with (G_f for the plain pass, see
+    :func:`_pressure_pass` for the weighted one)."""
     c = BOUNDARY_PRESSURE_FACTOR
     total = scale_i * ((h0 + c * b0) * (g0 + b0) + (h1 + c * b1) * (g1 + b1)
                        + (h2 + c * b2) * (g2 + b2)) + mass_i * squares
@@ -293,36 +286,32 @@ def _pressure_pass(i, accelerate, with_factor, weighted, stiffness, mass, rest_d
         gx = f_grad[s, 0]
         gy = f_grad[s, 1] if dim > 1 else gx * 0
         gz = f_grad[s, 2] if dim > 2 else gx * 0
-        if weighted:
+        m = mass[j]
+        if weighted:  # beta_ij, the weight of k_i in pair ij, and beta_ji that of k_j
             sj = force_scale[j]
             inverse = 1.0 / (si_pair + sj)
-            if accelerate:
-                c = mass[j] * 2.0 * (ki * si_pair + stiffness[j] * sj) * inverse
-                a0 += c * gx
-                a1 += c * gy
-                a2 += c * gz
-            if with_factor:
-                m = mass[j]
-                g0 += m * gx
-                g1 += m * gy
-                g2 += m * gz
-                hm = 2.0 * si_pair * inverse * m
+            beta = 2.0 * si_pair * inverse
+            hm = beta * m
+            sm = sj * hm
+        else:
+            sm = force_scale[j] * m
+        if accelerate:
+            if weighted:
+                c = m * (beta * ki + 2.0 * sj * inverse * stiffness[j])
+            else:
+                c = m * (ki + stiffness[j])
+            a0 += c * gx
+            a1 += c * gy
+            a2 += c * gz
+        if with_factor:
+            g0 += m * gx
+            g1 += m * gy
+            g2 += m * gz
+            if weighted:
                 h0 += hm * gx
                 h1 += hm * gy
                 h2 += hm * gz
-                squares += sj * hm * (gx * gx + gy * gy + gz * gz)
-        else:
-            if accelerate:
-                c = mass[j] * (ki + stiffness[j])
-                a0 += c * gx
-                a1 += c * gy
-                a2 += c * gz
-            if with_factor:
-                m = mass[j]
-                g0 += m * gx
-                g1 += m * gy
-                g2 += m * gz
-                squares += force_scale[j] * m * (gx * gx + gy * gy + gz * gz)
+            squares += sm * (gx * gx + gy * gy + gz * gz)
     cb = BOUNDARY_PRESSURE_FACTOR * rest_density[i] * ki
     b0 = 0.0
     b1 = 0.0
@@ -343,11 +332,11 @@ def _pressure_pass(i, accelerate, with_factor, weighted, stiffness, mass, rest_d
             b2 += m * gz
     if with_factor:
         if weighted:
-            factor[i] = _factor_from_sums_weighted(force_scale[i], mass[i], g0, g1, g2, h0, h1,
-                                                   h2, b0, b1, b2, squares)
+            factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, h0, h1, h2, b0,
+                                          b1, b2, squares)
         else:
-            factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, b0, b1, b2,
-                                          squares)
+            factor[i] = _factor_from_sums(force_scale[i], mass[i], g0, g1, g2, g0, g1, g2, b0,
+                                          b1, b2, squares)
     if accelerate:
         si = scale * force_scale[i]
         out[i, 0] -= si * a0

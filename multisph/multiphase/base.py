@@ -40,6 +40,9 @@ class Formulation:
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
+        # pairs take Hu & Adams' density-weighted pressure (density contrast only; the scene
+        # refuses it elsewhere)
+        self.density_weighted = settings.get("interface_pressure") == "hu_adams2006"
 
     def neighbor_weights(self, sim) -> np.ndarray:
         """The weights w_j the neighbour search sums its kernel values with."""

@@ -56,5 +56,4 @@ class DensityContrast(Formulation):
         relative = sim.scratch("relative_density", s.density)
         self._density(sim, weight, ones, relative)
         np.multiply(relative, s.rest_density, out=s.density)  # rho~ = m delta = rho0 r
-        return SolverFields(weight, relative, ones, scale,
-                            self.settings.get("interface_pressure") == "hu_adams2006")
+        return SolverFields(weight, relative, ones, scale, self.density_weighted)

@@ -84,18 +84,20 @@ class WCSPH(PressureSolver):
         rest = sim.state.rest_density
         lightest = float(np.min(rest)) if sim.state.count else 1.0
         heaviest = float(np.max(rest)) if sim.state.count else 1.0
-        contrast = sim.formulation.name == "density_contrast"
-        weighted = sim.formulation.settings.get("interface_pressure") == "hu_adams2006"
-        # Hu & Adams' pair pressure gives a light particle its own pressure with weight up to
-        # beta = 2 rho0_h / (rho0_h + rho0_l) < 2 and its heavy neighbour's with 2 rho0_l /
-        # (rho0_h + rho0_l): no coupling, and a stiffness at most beta times its own
-        boost = 2.0 * heaviest / (heaviest + lightest) if contrast and weighted else 1.0
-        if self.speed_of_sound is not None:
-            c = self.speed_of_sound
-            if contrast and not weighted:
-                return c * float(np.sqrt(heaviest / lightest))
-            return c * float(np.sqrt(boost))
-        return float(np.sqrt(boost * self.stiffness * self.exponent / lightest))
+        if self.speed_of_sound is None:  # one B: gamma B / rho0 is largest in the lightest
+            own = coupled = self.stiffness * self.exponent / lightest
+        else:  # one c: B_i = rho0_i c^2 / gamma
+            own = self.speed_of_sound**2
+            coupled = own * heaviest / lightest
+        if sim.formulation.name != "density_contrast":
+            c2 = own
+        elif sim.formulation.density_weighted:
+            # Hu & Adams: a light particle's own pressure weighs beta = 2 rho0_h /
+            # (rho0_h + rho0_l) < 2 in its pairs, its heavy neighbours' 2 rho0_l / (...)
+            c2 = own * 2.0 * heaviest / (heaviest + lightest)
+        else:
+            c2 = coupled
+        return float(np.sqrt(c2))
 
     def time_step_limit(self, sim) -> float:
         """Acoustic CFL condition dt <= 0.4 d / c (Monaghan 1992), d the particle diameter."""

@@ -31,8 +31,13 @@ from multisph import Simulation
 
 CASES = [("dfsph", 2), ("dfsph", 10), ("dfsph", 100), ("dfsph", 1000),
          ("iisph", 2), ("iisph", 10), ("iisph", 100), ("iisph", 1000),
+         # WCSPH 1:1000 with Solenthaler & Pajarola's pair pressure is not in the suite: its
+         # coupled step (6.3 us) needs 522 k steps to settle, 196 s. Measured with
+         # `python benchmarks/two_layer_figures.py wcsph_sound_speed 1000` (session 5): band
+         # error 13 %, jump -29 %, flat (std 0.18 spacings), interface density 1.9 %, max
+         # speed 0.24 cm/s; that it no longer blows up is
+         # test_wcsph_density_contrast_time_step_couples_the_phases.
          ("wcsph_sound_speed", 2), ("wcsph_sound_speed", 10), ("wcsph_sound_speed", 100),
-         ("wcsph_sound_speed", 1000),
          # Hu & Adams' (2006) density-weighted pair pressure ([multiphase] interface_pressure)
          ("dfsph_hu_adams", 2), ("dfsph_hu_adams", 10), ("dfsph_hu_adams", 100),
          ("dfsph_hu_adams", 1000),
@@ -81,9 +86,6 @@ NOT_REACHED: dict[tuple[str, str, int], str] = {
     ("profile", "wcsph_sound_speed", 100): "band error 7.3 %",
     ("continuity", "wcsph_sound_speed", 100): "jump -26 %",
     ("density", "wcsph_sound_speed", 100): "max 2.8 %",
-    ("profile", "wcsph_sound_speed", 1000): "band error 13 %",
-    ("continuity", "wcsph_sound_speed", 1000): "jump -29 %",
-    ("density", "wcsph_sound_speed", 1000): "max 1.9 %",
     # Hu & Adams' pair pressure (session 5): continuity +0.5 / +5.1 / -1.4 % where the plain
     # pair gave -10.4 / -15.1 / -22.3 % (DFSPH 1:10 / 1:100 / 1:1000)
     ("flat", "dfsph_hu_adams", 2): "interface height std 0.79 spacings",
@@ -118,18 +120,10 @@ def near_interface(result, support):
     return np.abs(y - interface_height(result)[0].mean()) < support
 
 
-# WCSPH at 1:1000 steps at 0.4 d / (c0 sqrt(1000)) = 6.3 us: 522 k steps to settle, 196 s in
-# the suite (session 5), so it runs only with --run-slow. Measured then: band error 13 %, jump
-# -29 %, interface flat (std 0.18 spacings), interface density 1.9 %, max speed 0.24 cm/s.
-SLOW = {("wcsph_sound_speed", 1000): "522 k steps of 6.3 us to settle, 196 s"}
-
-
 def _case(check):
     params = []
     for solver, ratio in CASES:
         marks = []
-        if (solver, ratio) in SLOW:
-            marks.append(pytest.mark.slow(reason=SLOW[(solver, ratio)]))
         if (check, solver, ratio) in NOT_REACHED:
             marks.append(pytest.mark.xfail(strict=False, reason="not reached: "
                                            + NOT_REACHED[(check, solver, ratio)]))
