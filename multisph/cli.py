@@ -123,6 +123,19 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--field", metavar="NAME",
                         help="point field of the frame pictures (default: the scene's "
                              "picture_field)")
+    validate = commands.add_parser(
+        "validate", help="run the physics validation cases and write their report",
+        description="Every physics case at full size (or coarse with --quick) against its "
+                    "analytic solution or published data: report.md with its plots, "
+                    "report.html and results.json. Exit status 1 when a figure misses its "
+                    "limit.")
+    validate.add_argument("cases", metavar="CASE", nargs="*",
+                          help="cases to run (default: all; see --list)")
+    validate.add_argument("--out", metavar="DIR", type=Path, default=Path("runs/validation"),
+                          help="report directory (default: runs/validation)")
+    validate.add_argument("--list", action="store_true", dest="list_cases",
+                          help="list the cases and their expected run times")
+    validate.add_argument("--quick", action="store_true", help="coarse and short runs")
     return parser
 
 
@@ -290,6 +303,25 @@ def _cmd_render(args) -> int:
     return EXIT_OK
 
 
+def _cmd_validate(args) -> int:
+    from multisph.validation import load_cases, run_validation
+
+    if args.list_cases:
+        for spec in load_cases().values():
+            print(f"{spec.name:14s} {spec.title} (full about {spec.expected_seconds / 60:.0f} "
+                  f"min, quick {spec.quick_seconds / 60:.1f} min)")
+        return EXIT_OK
+    if str(args.out) in ("", "."):
+        raise _UsageError("--out: give a directory for the report")
+    try:
+        outcome = run_validation(args.cases, args.out, quick=args.quick)
+    except KeyError as exc:
+        raise _UsageError(str(exc.args[0])) from None
+    for kind, path in outcome["paths"].items():
+        print(f"wrote {path} ({kind})")
+    return EXIT_OK if outcome["passed"] else EXIT_RUN_ERROR
+
+
 def _fail(message: str, code: int) -> int:
     one_line = " ".join(str(message).split())
     print(f"multisph: error: {one_line}", file=sys.stderr)
@@ -306,12 +338,14 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return exc.code if isinstance(exc.code, int) else EXIT_OK
     commands = {"run": _cmd_run, "info": _cmd_info, "render": _cmd_render,
-                "export": _cmd_export, "report": _cmd_report}
+                "export": _cmd_export, "report": _cmd_report, "validate": _cmd_validate}
     if args.command is None:
         return _fail(f"choose a command: {', '.join(commands)} (see 'multisph --help')",
                      EXIT_USAGE)
     try:
         return commands[args.command](args)
+    except _UsageError as exc:
+        return _fail(str(exc), EXIT_USAGE)
     except SceneError as exc:
         return _fail(str(exc), EXIT_USAGE)
     except ResultsError as exc:

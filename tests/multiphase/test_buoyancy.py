@@ -12,7 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from blobs import AMBIENT, blob_simulation, blob_velocity, faxen_terminal_speed
+
+from multisph.validation.buoyancy import (
+    AMBIENT,
+    blob_simulation,
+    blob_velocity,
+    faxen_terminal_speed,
+)
 
 
 @pytest.mark.parametrize("blob_density", [500.0, 2000.0], ids=["light-rises", "heavy-sinks"])

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hydrostatic import RADIUS, interior_pressure_error, settle, tank_scene
+
+from multisph.validation.hydrostatic import RADIUS, interior_pressure_error, settle, tank_scene
 
 SOLVERS = {
     # tolerance 0.01 %: the per-particle pressure of DFSPH is the accumulated stiffness,

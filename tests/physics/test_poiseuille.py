@@ -1,54 +1,12 @@
-"""Poiseuille flow between plates (2D, periodic along x), Morris, Fox & Zhu 1997, section 4.
-
-u(y, t) = F / (2 nu) y (L - y) - sum_n 4 F L^2 / (nu pi^3 (2n+1)^3) sin(pi y (2n+1) / L)
-          exp(-(2n+1)^2 pi^2 nu t / L^2)   (shared/reference/README.md)
-"""
+"""Poiseuille flow between plates (2D, periodic along x), Morris, Fox & Zhu 1997, section 4:
+the start-up series of multisph.validation.poiseuille against the particles' velocities."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from multisph import Scene, Simulation
-
-NU = 1.0e-6
-L = 1.0e-3
-F = 2.0e-4
-
-
-def poiseuille(y, t, terms=200):
-    u = F / (2.0 * NU) * y * (L - y)
-    for n in range(terms):
-        k = 2 * n + 1
-        u -= (4.0 * F * L**2 / (NU * np.pi**3 * k**3) * np.sin(np.pi * y * k / L)
-              * np.exp(-(k**2) * np.pi**2 * NU * t / L**2))
-    return u
-
-
-def channel_scene(solver="dfsph", viscosity="morris1997", layers=3, clamp=True) -> Scene:
-    spacing = L / 20.0
-    length = 10 * spacing
-    margin = (layers + 1) * spacing
-    return Scene.from_dict({
-        "name": "poiseuille",
-        "simulation": {"dimension": 2, "particle_radius": spacing / 2.0, "gravity": [F, 0.0],
-                       "periodic": [True, False], "domain_min": [0.0, -margin],
-                       "domain_max": [length, L + margin], "end_time": 1.0},
-        "time": {"max_dt": 1.0e-3},
-        "pressure": {"solver": solver, "clamp_negative": clamp},
-        "viscosity": {"method": viscosity, "boundary": "no_slip"},
-        "materials": [{"name": "water", "density": 1000.0, "viscosity": NU}],
-        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [length, L]}],
-        "boundaries": [{"type": "box", "min": [0.0, 0.0], "max": [length, L], "layers": layers,
-                        "volume": "lattice"}],
-    })
-
-
-def relative_l2(sim):
-    y = sim.state.position[:, 1].astype(np.float64)
-    u = sim.state.velocity[:, 0].astype(np.float64)
-    exact = poiseuille(y, sim.time)
-    return float(np.sqrt(np.sum((u - exact) ** 2) / np.sum(exact**2)))
+from multisph import Simulation
+from multisph.validation.poiseuille import channel_scene, relative_l2
 
 
 @pytest.fixture(scope="module", params=[True, False], ids=["jacobi_clamped", "cg_both_signs"])

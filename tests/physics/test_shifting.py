@@ -10,7 +10,14 @@ particle is pushed outwards each step, and this tank blew up at t = 0.96 s, meas
 from __future__ import annotations
 
 import numpy as np
-from hydrostatic import DEPTH, RADIUS, interior_pressure_error, settle, tank_scene
+
+from multisph.validation.hydrostatic import (
+    DEPTH,
+    RADIUS,
+    interior_pressure_error,
+    settle,
+    tank_scene,
+)
 
 
 def test_shifting_leaves_a_tank_at_rest():

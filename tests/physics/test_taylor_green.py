@@ -13,39 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from multisph import Scene, Simulation
-
-RE = 100.0
-
-
-def vortex_scene(radius: float, jitter: float = 0.1, **changes) -> Scene:
-    settings = {
-        "name": "taylor_green",
-        "simulation": {"dimension": 2, "particle_radius": radius, "gravity": [0.0, 0.0],
-                       "periodic": [True, True], "domain_min": [0.0, 0.0],
-                       "domain_max": [1.0, 1.0], "kernel": "wendland_c2",
-                       "support_factor": 6.0},
-        "time": {"max_dt": 0.005, "cfl_factor": 0.5},
-        "pressure": {"solver": "dfsph", "clamp_negative": False},
-        "viscosity": {"method": "morris1997"},
-        "shifting": {"method": "lind2012"},
-        "materials": [{"name": "fluid", "density": 1.0, "viscosity": 1.0 / RE}],
-        "fluid_blocks": [{"material": "fluid", "min": [0.0, 0.0], "max": [1.0, 1.0],
-                          "velocity_field": "taylor_green", "amplitude": 1.0,
-                          "jitter": jitter, "seed": 0}],
-    }
-    for section, values in changes.items():
-        settings[section] = {**settings[section], **values}
-    return Scene.from_dict(settings)
-
-
-def mode_amplitude(sim) -> float:
-    """Least-squares amplitude of the Taylor-Green mode in the particle velocities."""
-    x, v = sim.state.position.astype(np.float64), sim.state.velocity.astype(np.float64)
-    k = 2.0 * np.pi
-    bx = -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])
-    by = np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])
-    return float((v[:, 0] * bx + v[:, 1] * by).sum() / (bx * bx + by * by).sum())
+from multisph import Simulation
+from multisph.validation.taylor_green import RE, mode_amplitude, vortex_scene
 
 
 def test_taylor_green_decay_of_the_maximum_speed():

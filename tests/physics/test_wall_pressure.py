@@ -12,10 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hydrostatic import GRAVITY, RADIUS, RHO0, WIDTH, interior_pressure_error, settle, tank_scene
 
 from multisph import Scene
 from multisph.scene import SceneError
+from multisph.validation.hydrostatic import (
+    GRAVITY,
+    RADIUS,
+    RHO0,
+    WIDTH,
+    interior_pressure_error,
+    settle,
+    tank_scene,
+)
 
 SOLVERS = {
     "dfsph": ({"solver": "dfsph", "max_density_error": 0.01}, 0.001),

@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tension_scenes import outline_spread, phase_masses
 
 from multisph import Scene, Simulation
 from multisph.tension import SURFACE_TENSION_MODELS, Akinci2013
 from multisph.tension.akinci2013 import COHESION_2D, COHESION_3D, cohesion_spline
+from multisph.validation.drops import outline_spread, phase_masses
 
 END = 1.0
 AVERAGE_FROM = 0.5

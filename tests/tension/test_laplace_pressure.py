@@ -14,37 +14,12 @@ from functools import cache
 
 import numpy as np
 import pytest
-from tension_scenes import circle_drop, distance_from, phase_masses
 
 from multisph import Scene, Simulation
 from multisph.tension import INTERFACIAL_TENSION_MODELS, Morris2000, build_tension_models
+from multisph.validation.drops import circle_drop, distance_from, laplace_run
 
-SETTLE = 0.3  # s before averaging
-AVERAGE = 0.3  # s of averaging
-
-
-@cache
-def laplace_run(radius: float, sigma: float, rho_a: float = 1000.0) -> dict:
-    """Mean pressure inside (r < R - support) minus outside (r > R + 2 support), averaged over
-    time, the area-equivalent drop radius, and the checks' side figures."""
-    sim = circle_drop(sigma, radius, rho_a=rho_a)
-    before = phase_masses(sim)
-    support = sim.support_radius
-    sim.run_until(SETTLE)
-    jumps = []
-    while sim.time < SETTLE + AVERAGE:
-        sim.step()
-        r = distance_from(sim)
-        p = sim.state.pressure
-        jumps.append(p[r < radius - support].mean() - p[r > radius + 2.0 * support].mean())
-    count = before[0][0]
-    return {
-        "jump": float(np.mean(jumps)),
-        "radius": math.sqrt(count * sim.scene.particle_volume / math.pi),
-        "max_speed": float(np.max(np.linalg.norm(sim.state.velocity, axis=1))),
-        "masses": (before, phase_masses(sim)),
-        "removed": sim.removed_count,
-    }
+laplace_run = cache(laplace_run)
 
 
 @pytest.mark.parametrize("radius,rho_a", [(0.1, 1000.0), (0.2, 2000.0)])

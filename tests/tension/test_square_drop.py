@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tension_scenes import outline_spread, phase_masses, square_drop
+
+from multisph.validation.drops import outline_spread, phase_masses, square_drop
 
 SIDE = 0.2
 END = 0.5  # s; the relaxation time mu R / sigma is about 0.1 s here

@@ -1,5 +1,6 @@
-"""Shared set-up of the tension checks: drops of one fluid in another in a periodic box, and
-blobs of fluid in empty space.
+"""Drops of one fluid in another in a periodic box, and the Laplace pressure of a 2D drop with
+interfacial tension (morris2000): at rest the pressure inside exceeds the pressure outside by
+sigma / R (Laplace's law in 2D, one principal curvature).
 
 Fluid blocks are boxes, so a drop is painted in after the simulation is built: the particles
 inside the shape get material a, with its rest density, mass rho0 V and viscosity.
@@ -7,9 +8,13 @@ inside the shape get material a, with its rest density, mass rho0 V and viscosit
 
 from __future__ import annotations
 
+import math
+import time
+
 import numpy as np
 
 from multisph import Scene, Simulation
+from multisph.validation.case import CaseResult, Figure, case
 
 RADIUS = 0.005  # particle radius: spacing 0.01, support 0.02
 BOX = 0.6  # side of the periodic box of the drop scenes
@@ -89,3 +94,71 @@ def phase_masses(sim: Simulation) -> dict[int, tuple[int, float]]:
     s = sim.state
     return {int(m): (int(np.sum(s.material == m)), float(np.sum(s.mass[s.material == m])))
             for m in np.unique(s.material)}
+
+
+SETTLE = 0.3  # s before averaging
+AVERAGE = 0.3  # s of averaging
+
+
+def laplace_run(radius: float, sigma: float, rho_a: float = 1000.0, settle: float = SETTLE,
+                average: float = AVERAGE) -> dict:
+    """Mean pressure inside (r < R - support) minus outside (r > R + 2 support), averaged over
+    time, the area-equivalent drop radius, and the checks' side figures. The drop starts at rest
+    with zero pressure; tension compresses it and the acoustic ringing decays with the
+    viscosity before the average."""
+    sim = circle_drop(sigma, radius, rho_a=rho_a)
+    before = phase_masses(sim)
+    support = sim.support_radius
+    sim.run_until(settle)
+    jumps = []
+    while sim.time < settle + average:
+        sim.step()
+        r = distance_from(sim)
+        p = sim.state.pressure
+        jumps.append(p[r < radius - support].mean() - p[r > radius + 2.0 * support].mean())
+    count = before[0][0]
+    return {
+        "jump": float(np.mean(jumps)),
+        "radius": math.sqrt(count * sim.scene.particle_volume / math.pi),
+        "max_speed": float(np.max(np.linalg.norm(sim.state.velocity, axis=1))),
+        "masses": (before, phase_masses(sim)),
+        "removed": sim.removed_count,
+        "steps": sim.step_count,
+    }
+
+
+@case("laplace", "Laplace pressure of a 2D drop (morris2000)",
+      "Laplace's law: dp = sigma / R in 2D", expected_seconds=600.0, quick_seconds=150.0)
+def run_case(quick: bool) -> CaseResult:
+    setups = [(0.1, 1.0, 1000.0)] if quick else [(0.1, 1.0, 1000.0), (0.1, 2.0, 1000.0),
+                                                 (0.2, 1.0, 2000.0)]
+    figures, points = [], []
+    for radius, sigma, rho_a in setups:
+        start = time.perf_counter()
+        run = laplace_run(radius, sigma, rho_a)
+        expected = sigma / run["radius"]
+        label = f"R = {radius} m, sigma = {sigma} N/m, drop {rho_a:g} in 1000"
+        points.append((sigma / run["radius"], run["jump"]))
+        figures += [
+            Figure(f"{label}: jump / (sigma / R) - 1", run["jump"] / expected - 1.0, 0.10,
+                   "abs<"),
+            Figure(f"{label}: largest speed at the end", run["max_speed"], 0.02, "<", "m/s"),
+            Figure(f"{label}: phase masses changed", float(run["masses"][0] != run["masses"][1]),
+                   0.5, "<"),
+            Figure(f"{label}: run time", time.perf_counter() - start, unit="s",
+                   note=f"{run['steps']} steps"),
+        ]
+    from matplotlib.figure import Figure as MplFigure
+
+    fig = MplFigure(figsize=(6.4, 4.2), dpi=100)
+    ax = fig.add_subplot()
+    x = np.array([0.0, max(p[0] for p in points) * 1.2])
+    ax.plot(x, x, "k--", label="sigma / R")
+    ax.fill_between(x, 0.9 * x, 1.1 * x, color="0.9", label="10 %")
+    ax.plot(*zip(*points, strict=True), "o", label="multisph")
+    ax.set_xlabel("sigma / R (Pa)")
+    ax.set_ylabel("measured pressure jump (Pa)")
+    ax.legend()
+    return CaseResult(figures, setup=f"periodic box {BOX} m, r = {RADIUS} m, WCSPH c = 10 m/s "
+                      "with negative pressures, Morris viscosity 0.02 m^2/s, settled 0.3 s, "
+                      "averaged 0.3 s", plots=[("Jump against sigma / R", fig)])

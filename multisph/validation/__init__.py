@@ -1,0 +1,73 @@
+"""The validation suite: every physics case at full size against its reference.
+
+``multisph validate [CASE ...] [--out DIR] [--list] [--quick]`` runs the cases registered in
+:data:`CASES` and writes a Markdown and a self-contained HTML report
+(:func:`multisph.validation.report.write_report`). The test suite runs the same scenes smaller
+and shorter; the figures here are the ones the README's validation table summarises.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from multisph.validation.case import CASES, Case, CaseResult, Figure, case
+
+# case modules, in report order; each registers its case on import
+CASE_MODULES = ("hydrostatic", "poiseuille", "taylor_green", "dam_break", "tall_column",
+                "two_layer", "buoyancy", "drops", "mixed_walls", "fuzz")
+
+
+def load_cases() -> dict[str, Case]:
+    """Import every case module that exists and return the registry."""
+    for name in CASE_MODULES:
+        try:
+            importlib.import_module(f"multisph.validation.{name}")
+        except ModuleNotFoundError as error:
+            if error.name != f"multisph.validation.{name}":
+                raise
+    return CASES
+
+
+__all__ = ["CASES", "Case", "CaseResult", "Figure", "case", "load_cases"]
+
+
+def run_validation(names: list[str] | None, out, quick: bool = False, echo=print) -> dict:
+    """Run the named cases (all when ``names`` is empty) and write the report into ``out``.
+
+    A case that raises is reported as failed with its error; the others still run. Returns the
+    report's paths and whether every judged figure passed.
+    """
+    import datetime as _dt
+    import time
+    import traceback
+
+    from multisph.validation.report import write_report
+
+    cases = load_cases()
+    unknown = [n for n in names or [] if n not in cases]
+    if unknown:
+        raise KeyError(f"unknown validation case(s) {', '.join(map(repr, unknown))}: "
+                       f"allowed are {', '.join(cases)}")
+    chosen = [cases[n] for n in (names or list(cases))]
+    started = _dt.datetime.now()
+    t0 = time.perf_counter()
+    entries = []
+    for spec in chosen:
+        echo(f"validate: {spec.name} ({spec.title}), about "
+             f"{(spec.quick_seconds if quick else spec.expected_seconds) / 60:.0f} min ...")
+        start = time.perf_counter()
+        try:
+            result = spec.run(quick)
+        except Exception as error:  # a crash is a failed case, the suite goes on
+            last = traceback.format_exception_only(type(error), error)[-1].strip()
+            result = CaseResult([Figure("case ran without error", 1.0, 0.5, "<",
+                                        note=last)], setup="the case raised")
+        seconds = time.perf_counter() - start
+        entries.append((spec, result, seconds))
+        judged = [f for f in result.figures if f.judged]
+        failed = [f.name for f in judged if not f.passed]
+        echo(f"validate: {spec.name}: {len(judged) - len(failed)} / {len(judged)} figures "
+             f"pass in {seconds:.0f} s" + (f"; failed: {'; '.join(failed)}" if failed else ""))
+    paths = write_report(entries, out, quick=quick, started=started,
+                         total_seconds=time.perf_counter() - t0)
+    return {"paths": paths, "passed": all(r.passed for _, r, _ in entries)}
