@@ -2,7 +2,7 @@
 
     python benchmarks/dam_break_benchmark.py [--radius 0.0125] [--stop-at 1.0] [--max-steps N]
 
-The scene is SPlisHSPlasH's DamBreakModel (shared/peers/README.md), as
+The scene is SPlisHSPlasH's DamBreakModel (benchmarks/peers/README.md), as
 examples/benchmark_dam_break_r*.toml for multisph and the peers' JSON for SPlisHSPlasH. Each
 simulator runs in its own process (so peak memory is its own); figures count fluid particles
 only and steps after the first.
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-PEERS = ROOT.parent / "shared" / "peers" / "scenes"
+PEERS = ROOT / "benchmarks" / "peers" / "scenes"
 
 
 DENSITY_SAMPLE_EVERY = 10

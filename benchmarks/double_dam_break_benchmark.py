@@ -6,7 +6,7 @@ The scene is SPlisHSPlasH's DoubleDamBreakMultiPhase as it ships (``--variant em
 default: two fluids start as blocks, the third enters through an emitter) or its blocks variant
 (``--variant blocks``: the third fluid starts as a block): examples/double_dam_break_3d.toml or
 examples/double_dam_break_blocks_3d.toml for multisph (density contrast formulation) and
-shared/peers/scenes/DoubleDamBreakMultiPhase.json or ..._blocks.json for SPlisHSPlasH. Both
+benchmarks/peers/scenes/DoubleDamBreakMultiPhase.json or ..._blocks.json for SPlisHSPlasH. Both
 fill the blocks with the same particles at the same positions (8,112 plus the emitted rows, or
 8,596). Particle-steps sum each step's particle count, as the counts grow with the emitter. Each
 simulator runs in its own process (so peak memory is its own); the rounds alternate the order of

@@ -63,7 +63,7 @@ sys.path.insert(2, str(ROOT / "tests" / "physics"))  # the test's scene, front a
 from splishsplash_runner import ensure_venv, splash_env  # noqa: E402
 from test_dam_break import DATA, A, G, dam_scene, start_delays, surge_front  # noqa: E402
 
-BOX_MESH = ROOT.parent / "shared" / "peers" / "models" / "UnitBox.obj"  # ../shared/peers
+BOX_MESH = ROOT / "benchmarks" / "peers" / "models" / "UnitBox.obj"
 CHILD = BENCH_DIR / "_splash_front_child.py"
 BOX = (5.6 * A, 3.0 * A)  # the test's box
 METHODS = {"akinci": 0, "volume_map": 2}
