@@ -1,0 +1,525 @@
+"""The scene reference (docs/scenes.md), generated from the validator's key tables.
+
+    python -m multisph.scene.reference > docs/scenes.md
+
+The key tables of :mod:`multisph.scene.scene` (``SIMULATION_KEYS``, ``TIME_KEYS``, ...; each key
+is ``(kind, default, constraint)``) give every key's type, default and allowed values; this
+module adds a description of each key (:data:`DESCRIPTIONS`) and of each section
+(:data:`SECTION_NOTES`). The tables are read by name through :data:`TABLES`, so a key added to a
+table shows up here; ``tests/test_docs.py`` checks that it has a description and that
+docs/scenes.md is the current output.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from multisph.scene import scene as _scene
+
+# (section, name of the key table in multisph.scene.scene). A table whose values are tables
+# holds one key table per value of the section's selector key (VARIANT_KEYS).
+TABLES: list[tuple[str, str]] = [
+    ("simulation", "SIMULATION_KEYS"),
+    ("time", "TIME_KEYS"),
+    ("pressure", "PRESSURE_COMMON"),
+    ("pressure", "PRESSURE_KEYS"),
+    ("multiphase", "MULTIPHASE_KEYS"),
+    ("viscosity", "VISCOSITY_KEYS"),
+    ("shifting", "SHIFTING_KEYS"),
+    ("boundary_handling", "BOUNDARY_HANDLING_KEYS"),
+    ("surface_tension", "SURFACE_TENSION_KEYS"),
+    ("interfacial_tension", "INTERFACIAL_TENSION_KEYS"),
+    ("materials", "MATERIAL_KEYS"),
+    ("interfaces", "INTERFACE_KEYS"),
+    ("fluid_blocks", "BLOCK_KEYS"),
+    ("emitters", "EMITTER_KEYS"),
+    ("boundaries", "BOUNDARY_COMMON"),
+    ("boundaries", "BOUNDARY_KEYS"),
+    ("output", "OUTPUT_KEYS"),
+]
+VARIANT_KEYS = {"pressure": "solver", "boundaries": "type"}
+ARRAYS = ("materials", "interfaces", "fluid_blocks", "emitters", "boundaries")
+"""Sections written ``[[section]]``: arrays of tables, one entry per item."""
+
+TOP_LEVEL = {"name": ("str", "the file name without .toml", None)}
+"""Keys outside every section (``SECTIONS`` lists them with the sections)."""
+
+SECTION_NOTES = {
+    "": "Keys before the first section.",
+    "simulation": "Space, resolution, kernel and body force. Required.",
+    "time": (
+        "The time step. The step is also kept below the limits of the methods in use: WCSPH's "
+        "acoustic limit cfl_factor 0.4 d / c, morris1997's viscous limit 0.125 h^2 / nu and "
+        "morris2000's capillary limit (see [methods](methods.md#time-stepping))."),
+    "pressure": (
+        "The pressure solver. `solver` and `clamp_negative` apply to every solver; the other "
+        "keys depend on `solver`, and a key of another solver is refused."),
+    "multiphase": (
+        "How phases of different rest densities share the volume. Every particle carries its "
+        "own mass m = rho0 V, rest density, viscosity and material; all phases share the particle "
+        "volume V, so buoyancy follows from the rest densities "
+        "(see [methods](methods.md#multiphase-density-contrast))."),
+    "viscosity": "Viscosity of the fluid and at the walls.",
+    "shifting": (
+        "Particle shifting: keeps particles ordered in confined and periodic flows "
+        "(Lind et al. 2012)."),
+    "boundary_handling": "How the boundary particles act on the fluid.",
+    "surface_tension": (
+        "Surface tension of the fluid against empty space, with the per-material coefficients "
+        "`surface_tension` and `adhesion` of [[materials]]."),
+    "interfacial_tension": (
+        "Tension between two fluids, with the coefficient `tension` of each [[interfaces]] "
+        "pair."),
+    "materials": (
+        "The fluids, at least one. Blocks, emitters and interfaces name them. Materials of "
+        "equal density form one phase."),
+    "interfaces": (
+        "Interfacial tension of a pair of materials, read by [interfacial_tension] method = "
+        "\"morris2000\". One entry per pair."),
+    "fluid_blocks": (
+        "Regions filled with fluid on a regular lattice of spacing d = 2 r, starting half a "
+        "spacing inside `min` and filled with whole spacings from there. Blocks that meet must "
+        "meet on the lattice: two blocks stacked at a height that is not a whole number of "
+        "spacings leave a gap (or overlap) of up to one spacing, and `run` and `info` warn about "
+        "it. Use `paint = true` to put one fluid inside another. A scene needs at least one "
+        "block with particles."),
+    "emitters": (
+        "Rows of new particles entering through a line (2D), a rectangle or a disc (3D), as "
+        "SPlisHSPlasH's emitters: one row every d / velocity seconds, each particle at the "
+        "emitter's velocity. Nothing checks that the previous row has left: a blocked emitter "
+        "overlaps its rows."),
+    "boundaries": (
+        "Static walls, sampled with boundary particles (Akinci et al. 2012). The keys after "
+        "`type`, `layers` and `volume` depend on `type`."),
+    "output": "What `multisph run` writes: frames, checkpoints and the picture of the last frame.",
+}
+
+DESCRIPTIONS: dict[str, dict[str, str]] = {
+    "": {
+        "name": "The scene's name: the run's `<name>.pvd` and `<name>.png` are named after it.",
+    },
+    "simulation": {
+        "dimension": "2 or 3. Vectors (`gravity`, `min`, `max`, ...) have this many components.",
+        "particle_radius": (
+            "Particle radius r in m. The particle spacing (lattice of blocks and box walls) is "
+            "d = 2 r."),
+        "kernel": (
+            "The SPH kernel: cubic spline (Monaghan 1992) or Wendland C2 (Wendland 1995; "
+            "Dehnen & Aly 2012)."),
+        "support_factor": "Support radius h = support_factor r (4: two spacings).",
+        "precision": "Floating-point type of the particle arrays and kernels.",
+        "end_time": "Simulated time in s at which `multisph run` stops (`--until` overrides it).",
+        "gravity": "Body force in m/s^2. Unset: [0, -9.81] in 2D, [0, -9.81, 0] in 3D.",
+        "domain_min": (
+            "Lower corner of the domain. Particles that leave the domain are removed and counted "
+            "in `log.csv`. Give `domain_min` and `domain_max` together; unset: the bounding box "
+            "of the fluid and the walls, widened by two support radii."),
+        "domain_max": "Upper corner of the domain (see `domain_min`); a periodic axis's period.",
+        "periodic": (
+            "Per axis, whether it is periodic. Unset: none. Periodic axes need `domain_min` and "
+            "`domain_max`, and box walls have no walls along them."),
+        "sort_interval": (
+            "Every this many steps the particles are reordered by grid cell, so that memory "
+            "order follows the grid."),
+        "max_speed": (
+            "Blow-up bound in m/s: a faster particle, or a NaN, stops the run (exit status 3) "
+            "with the last good frame and checkpoint kept. Unset: 20 (sqrt(2 g L) + v0) + 1, "
+            "L the largest extent of the domain and v0 the largest initial or emitter speed."),
+    },
+    "time": {
+        "mode": (
+            "`cfl`: dt = cfl_factor 0.4 d / max |v + a dt| (tutorial eq. 17) within [min_dt, "
+            "max_dt]; `fixed`: `dt` every step."),
+        "cfl_factor": "The CFL factor lambda; it also scales WCSPH's acoustic limit.",
+        "min_dt": "Smallest CFL step in s; at most `max_dt`.",
+        "max_dt": (
+            "Largest CFL step in s. Tall columns at fine resolution need a smaller one (see "
+            "[limitations](../README.md#limitations))."),
+        "dt": "The step of `mode = \"fixed\"` in s (required there).",
+    },
+    "pressure": {
+        "solver": (
+            "`dfsph` (Bender & Koschier 2015, 2017), `iisph` (Ihmsen et al. 2014) or `wcsph` "
+            "(Becker & Teschner 2007)."),
+        "clamp_negative": (
+            "Clamp negative pressures to zero (compression-only sources: right at free "
+            "surfaces). `false` for closed or periodic domains: DFSPH then solves with "
+            "preconditioned conjugate gradients for both signs, IISPH drops its clamp p >= 0, "
+            "WCSPH keeps negative Tait pressures."),
+        "dfsph.min_iterations": "Fewest iterations of the constant-density solve.",
+        "dfsph.max_iterations": (
+            "Most iterations per solve. A solve that stops here above its tolerance is counted "
+            "in `log.csv` (`unconverged_solves`) and warned about."),
+        "dfsph.max_density_error": (
+            "Tolerance of the constant-density solve: the mean compression in percent, measured "
+            "as SPlisHSPlasH measures it (an iteration checks the residual it starts from, then "
+            "applies its update)."),
+        "dfsph.max_divergence_error": (
+            "Tolerance of the divergence-free solve: the mean density change per step in "
+            "percent, measured the same way."),
+        "dfsph.divergence_solver": "Run the divergence-free solve in every step.",
+        "dfsph.warm_start": "Start each solve from half the last step's stiffness.",
+        "dfsph.relaxation": "Relaxation factor of the Jacobi update (1: DFSPH's own update).",
+        "iisph.min_iterations": "Fewest iterations of the pressure solve.",
+        "iisph.max_iterations": (
+            "Most iterations. A solve that stops here above its tolerance is counted in "
+            "`log.csv` (`unconverged_solves`) and warned about."),
+        "iisph.max_density_error": "Tolerance: the mean compression in percent.",
+        "iisph.warm_start": (
+            "Start from half the last step's pressures (Ihmsen et al. 2014, sec. 3.3)."),
+        "iisph.relaxation": (
+            "omega of the relaxed Jacobi iteration (Ihmsen et al. 2014, eq. 13-14)."),
+        "wcsph.stiffness": (
+            "One Tait B in Pa for every phase. Unset (and no `sound_speed`): 50000. Give "
+            "`stiffness` or `sound_speed`, not both."),
+        "wcsph.sound_speed": (
+            "One speed of sound c in m/s for every phase: B_i = rho0_i c^2 / gamma. Under "
+            "density contrast the step keeps dt <= 0.4 d / c with c = sqrt(gamma max B / "
+            "min rho0)."),
+        "wcsph.exponent": "The Tait exponent gamma of p = B ((rho / rho0)^gamma - 1).",
+        "wcsph.background_pressure": (
+            "A constant pressure in Pa added in the momentum equation (it keeps particles "
+            "ordered under negative pressure); the output `pressure` is the Tait part."),
+    },
+    "multiphase": {
+        "formulation": (
+            "`density_contrast` (Solenthaler & Pajarola 2008: number density, adapted density, "
+            "pressure and viscosity forces) or `standard` (mass-weighted sums, the baseline)."),
+        "interface_pressure": (
+            "The pair pressure of density contrast: `solenthaler2008`, p_i + p_j (their eq. 6), "
+            "or `hu_adams2006`, 2 (rho0_j p_i + rho0_i p_j) / (rho0_i + rho0_j) (Hu & Adams "
+            "2006, eq. 9), continuous pressure across interfaces. `hu_adams2006` needs "
+            "`formulation = \"density_contrast\"` and, with dfsph or iisph, "
+            "`clamp_negative = true`."),
+    },
+    "viscosity": {
+        "method": (
+            "`none`, `xsph` (Monaghan 1989, with `xsph_factor`) or `morris1997` (Morris, Fox & "
+            "Zhu 1997, with each material's `viscosity`)."),
+        "boundary": (
+            "Walls in the morris1997 viscosity: `free_slip`, or `no_slip` (the wall velocity "
+            "extrapolated as Morris et al. 1997, sec. 3.3, so it vanishes on the wall plane)."),
+        "xsph_factor": "epsilon of the XSPH velocity smoothing.",
+    },
+    "shifting": {
+        "method": "`none` or `lind2012`: dr = -A h |v| dt grad C (Lind et al. 2012, eq. 20-22).",
+        "coefficient": "A in the shift above.",
+        "max_shift": "Largest shift per step, in particle diameters.",
+        "free_surface_threshold": (
+            "Particles whose kernel sum rho / rho0 is below this are not shifted, so free "
+            "surfaces stay sharp."),
+        "velocity_correction": (
+            "Carry the velocity to the shifted position by a first-order Taylor step "
+            "(Lind et al. 2012, eq. 24)."),
+    },
+    "boundary_handling": {
+        "method": "The boundary model: Akinci et al. 2012 boundary particles.",
+        "pressure": (
+            "The wall particles' pressure in the fluid's pressure force: `akinci2012`, Akinci's "
+            "term alone (as SPlisHSPlasH), or `adami2012`: the wall particles carry the pressure "
+            "the fluid extrapolates to them (Adami, Hu & Adams 2012, eq. 27), one per phase, "
+            "mirrored into the pressure force, so the wall rows hold the hydrostatic pressure. "
+            "`adami2012` with dfsph needs `clamp_negative = true`."),
+    },
+    "surface_tension": {
+        "method": (
+            "`none` or `akinci2013` (Akinci, Akinci & Teschner 2013: cohesion and curvature, "
+            "and adhesion to walls)."),
+    },
+    "interfacial_tension": {
+        "method": "`none` or `morris2000` (CSF on a colour field, Morris 2000).",
+    },
+    "materials": {
+        "name": "The material's name, unique in the scene.",
+        "density": "Rest density rho0 in kg/m^3.",
+        "viscosity": "Kinematic viscosity nu in m^2/s (read by morris1997).",
+        "surface_tension": (
+            "akinci2013's gamma against empty space (a model coefficient, not N/m: its effect "
+            "depends on the resolution)."),
+        "adhesion": "akinci2013's beta (their eq. 6-7): attraction to walls.",
+        "color": "[r, g, b] in 0..1 for pictures.",
+    },
+    "interfaces": {
+        "materials": "The two materials of the pair (different, each pair once).",
+        "tension": "Interfacial tension sigma in N/m.",
+    },
+    "fluid_blocks": {
+        "material": "The block's material (a [[materials]] name).",
+        "min": "Lower corner of the block.",
+        "max": "Upper corner of the block.",
+        "velocity": "Initial velocity in m/s. Unset: at rest.",
+        "velocity_field": (
+            "`uniform`, or `taylor_green`: u = -U cos(k x) sin(k y), v = U sin(k x) cos(k y) "
+            "with U = `amplitude` and k = 2 pi / `wavelength`."),
+        "amplitude": "U of the `taylor_green` field in m/s.",
+        "wavelength": "The `taylor_green` field's wavelength in m.",
+        "shape": "`box`: the whole of min/max; `sphere`: the sphere (circle) inscribed in it.",
+        "lower_face_wave": (
+            "[amplitude, wavelength]: the lower face (axis 1) becomes y = min_y + amplitude "
+            "sin(2 pi (x - min_x) / wavelength), x along axis 0."),
+        "paint": (
+            "Relabel the particles of earlier blocks inside the region with this material (and "
+            "`velocity`, if given) instead of adding particles: blobs and layers inside a "
+            "filled tank, on one lattice."),
+        "jitter": (
+            "Displace each lattice site by up to this many spacings per axis, uniformly at "
+            "random (a disordered start)."),
+        "seed": "Random seed of `jitter` (reproducible starts).",
+    },
+    "emitters": {
+        "material": "The emitted material (a [[materials]] name).",
+        "position": "Centre of the emitting line (2D) or rectangle / disc (3D).",
+        "direction": (
+            "Direction the rows move along. Unset: +x. In 3D the height axis is the part of +y "
+            "normal to it (of +x if it is along y) and the width axis is direction x height."),
+        "velocity": "Speed of the emitted particles in m/s; one row every spacing / velocity.",
+        "width": "Particles across (the disc's diameter for `circle`).",
+        "height": "Particles across the second axis (3D; 1 in 2D and for `circle`).",
+        "start_time": "First emission in s.",
+        "end_time": "No rows after this time (s). Unset: no end.",
+        "max_particles": (
+            "Most new particles (whole rows; reused particles do not count). Unset: no limit."),
+        "shape": (
+            "`box` (SPlisHSPlasH type 0) or `circle` (type 1: a disc of diameter `width`, 3D; in "
+            "2D a line)."),
+        "reuse_box_min": (
+            "With `reuse_box_max`: particles of the emitter's material outside this box are "
+            "taken back into the next rows, lowest id first, before new particles are made "
+            "(SPlisHSPlasH's emitterReuseParticles with emitterBoxMin / emitterBoxMax). A row "
+            "waits until it can be made whole."),
+        "reuse_box_max": "Upper corner of the reuse box (see `reuse_box_min`).",
+        "walls": (
+            "Boundary particles on a cup around the emitter, open along `direction` "
+            "(SPlisHSPlasH's EmitterBox / EmitterCylinder), so that fluid cannot flow back over "
+            "it; `multisph info` counts them."),
+    },
+    "boundaries": {
+        "type": (
+            "`box` (a container, fluid inside), `box_obstacle` (a solid box, fluid outside), "
+            "`sphere` (a solid sphere or circle) or `mesh` (a triangle mesh, 3D only)."),
+        "layers": (
+            "Layers of boundary particles. Unset: 2 for boxes (a thick wall on the fluid's "
+            "lattice, so touching blocks start at rest density), 1 otherwise; meshes have one."),
+        "volume": (
+            "Volumes of the boundary particles: `akinci2012` (V_b = 1 / sum W), `lattice` (the "
+            "fluid's particle volume: thick box walls on the fluid lattice, whole spacings "
+            "long) or `auto` (lattice for boxes with layers >= 2 that fit the spacing, "
+            "akinci2012 otherwise)."),
+        "box.min": "Lower corner of the box.",
+        "box.max": "Upper corner of the box.",
+        "box_obstacle.min": "Lower corner of the obstacle.",
+        "box_obstacle.max": "Upper corner of the obstacle.",
+        "sphere.center": "Centre of the sphere.",
+        "sphere.radius": "Radius of the sphere in m.",
+        "mesh.file": "OBJ or STL file (read with trimesh), relative to the scene file.",
+        "mesh.scale": "Scale per axis, applied first. Unset: [1, 1, 1].",
+        "mesh.translation": "Translation, applied after the scale. Unset: [0, 0, 0].",
+    },
+    "output": {
+        "fps": "Frames per simulated second (VTK frames in `frames/`).",
+        "checkpoint_every": "A checkpoint every this many frames (HDF5, in `checkpoints/`).",
+        "keep_checkpoints": "How many of the newest checkpoints are kept.",
+        "picture": "Write `<name>.png` of the last frame.",
+        "picture_field": "The field the picture shows.",
+    },
+}
+
+EXAMPLE = """\
+```toml
+name = "dam_break_2d"
+
+[simulation]
+dimension = 2
+particle_radius = 0.01          # spacing 0.02 m
+end_time = 2.0
+precision = "float32"
+
+[pressure]
+solver = "dfsph"
+
+[viscosity]
+method = "xsph"
+xsph_factor = 0.01
+
+[[materials]]
+name = "water"
+density = 1000.0
+
+[[fluid_blocks]]
+material = "water"
+min = [0.0, 0.0]
+max = [0.5, 1.0]
+
+[[boundaries]]
+type = "box"
+min = [0.0, 0.0]
+max = [2.0, 1.5]
+```"""
+
+_KINDS = {
+    "int": "integer",
+    "float": "number",
+    "bool": "boolean",
+    "str": "string",
+    "vector": "vector",
+    "bools": "booleans",
+    "pair": "[number, number]",
+    "names": "names",
+    "color": "[r, g, b]",
+}
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+        return f"{value:.1f}"
+    return repr(value)
+
+
+def _type(kind: str, constraint) -> str:
+    if kind == "choice":
+        return "integer" if all(isinstance(c, int) for c in constraint) else "string"
+    return _KINDS.get(kind, kind)
+
+
+def _default(kind: str, default) -> str:
+    if default is _scene._REQUIRED:
+        return "required"
+    if default is None:
+        return "unset"
+    return f"`{_toml(default)}`"
+
+
+def _allowed(kind: str, constraint) -> str:
+    if kind == "choice":
+        return ", ".join(f"`{_toml(c)}`" for c in constraint)
+    if kind in ("vector", "bools"):
+        return "one per axis"
+    if kind == "color":
+        return "each in [0, 1]"
+    if kind == "names":
+        return f"{constraint} material names"
+    if kind == "pair":
+        return "wavelength > 0"
+    if constraint == "positive":
+        return "> 0"
+    if constraint == "non-negative":
+        return ">= 0"
+    if isinstance(constraint, tuple):
+        return f"{_toml(constraint[0])} to {_toml(constraint[1])}"
+    return "any" if kind in ("int", "float") else ""
+
+
+def sections() -> dict[str, list[tuple[str | None, dict]]]:
+    """Per section, its key tables in order: (variant or None, {key: (kind, default,
+    constraint)}). Variant tables (one per value of the section's selector) carry the value."""
+    out: dict[str, list[tuple[str | None, dict]]] = {"": [(None, dict(TOP_LEVEL))]}
+    for section, name in TABLES:
+        table = getattr(_scene, name)
+        parts = out.setdefault(section, [])
+        if table and all(isinstance(v, dict) for v in table.values()):
+            parts.extend((variant, keys) for variant, keys in table.items())
+        else:
+            parts.append((None, table))
+    return out
+
+
+def description(section: str, variant: str | None, key: str) -> str | None:
+    """A key's description: the variant's own (``"variant.key"``) before the section's."""
+    notes = DESCRIPTIONS.get(section, {})
+    if variant is not None and f"{variant}.{key}" in notes:
+        return notes[f"{variant}.{key}"]
+    return notes.get(key)
+
+
+def missing() -> list[str]:
+    """Keys the validator knows that have no description, as ``[section] key``."""
+    return [f"[{section}] {variant + ' ' if variant else ''}{key}"
+            for section, parts in sections().items()
+            for variant, keys in parts
+            for key in keys if description(section, variant, key) is None]
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def _heading(section: str) -> str:
+    if section == "":
+        return "Top level"
+    return f"[[{section}]]" if section in ARRAYS else f"[{section}]"
+
+
+def _anchor(section: str) -> str:
+    """GitHub's anchor of the section's heading."""
+    return "top-level" if section == "" else section
+
+
+def render() -> str:
+    """docs/scenes.md."""
+    parts = sections()
+    lines = [
+        "# Scene reference",
+        "",
+        "<!-- Generated by `python -m multisph.scene.reference > docs/scenes.md` from the key "
+        "tables of multisph/scene/scene.py and the descriptions in multisph/scene/reference.py; "
+        "edit those, not this file. -->",
+        "",
+        "A scene is a TOML file (or the same dict, for `Scene.from_dict`). Every section except "
+        "[simulation] and [[materials]] is optional, and every key has its default unless it is "
+        "marked required. Every key is validated on load: an unknown section or key, a value of "
+        "the wrong type or outside its allowed values, or a missing required key stops the "
+        "scene with one line that names the file, the key, the value and what is allowed:",
+        "",
+        "```",
+        "multisph: error: dam.toml: [pressure] solver = 'sph': allowed values are 'dfsph', "
+        "'iisph', 'wcsph'",
+        "```",
+        "",
+        "Units are SI (m, s, kg/m^3, m/s, Pa). *Vectors* have `dimension` numbers, *booleans* "
+        "`dimension` true/false values. `multisph info SCENE` shows what a scene builds "
+        "(particles per material, boundary particles, time step, memory) without running it; "
+        "`run` and `info` warn about blocks whose lattices do not continue each other and "
+        "about coefficients that no method reads.",
+        "",
+        "A small scene, a 2D dam break (`examples/dam_break_2d.toml` sets a few keys more):",
+        "",
+        EXAMPLE,
+        "",
+        "Sections: " + ", ".join(f"[{_heading(s)}](#{_anchor(s)})" if s == "" else
+                                 f"[`{_heading(s)}`](#{_anchor(s)})" for s in parts) + ".",
+    ]
+    for section, tables in parts.items():
+        lines += ["", f"## {_heading(section)}", ""]
+        note = SECTION_NOTES.get(section)
+        if note:
+            lines += [note, ""]
+        for variant, keys in tables:
+            if variant is not None:
+                selector = VARIANT_KEYS.get(section, "variant")
+                lines += [f"### {selector} = \"{variant}\"", ""]
+            lines += ["| key | type | default | allowed | description |",
+                      "|---|---|---|---|---|"]
+            for key, (kind, default, constraint) in keys.items():
+                if section == "":
+                    row = [f"`{key}`", _type(kind, constraint), default, "", ""]
+                else:
+                    row = [f"`{key}`", _type(kind, constraint), _default(kind, default),
+                           _allowed(kind, constraint), ""]
+                row[4] = description(section, variant, key) or ""
+                lines.append("| " + " | ".join(_cell(c) for c in row) + " |")
+            lines.append("")
+        while lines[-1] == "":
+            lines.pop()
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    sys.stdout.write(render())
+
+
+if __name__ == "__main__":
+    main()
