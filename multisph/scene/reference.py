@@ -418,7 +418,10 @@ def sections() -> dict[str, list[tuple[str | None, dict]]]:
     constraint)}). Variant tables (one per value of the section's selector) carry the value."""
     out: dict[str, list[tuple[str | None, dict]]] = {"": [(None, dict(TOP_LEVEL))]}
     for section, name in TABLES:
-        table = getattr(_scene, name)
+        table = getattr(_scene, name, None)
+        if table is None:
+            raise LookupError(f"multisph.scene.scene has no key table {name!r}: update "
+                              "multisph/scene/reference.py TABLES")
         parts = out.setdefault(section, [])
         if table and all(isinstance(v, dict) for v in table.values()):
             parts.extend((variant, keys) for variant, keys in table.items())
