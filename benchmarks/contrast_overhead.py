@@ -3,7 +3,7 @@
     python benchmarks/contrast_overhead.py [--radius 0.0125] [--steps 200] [--rounds 3]
         [--chunk 10] [--second-density 500] [--wait-quiet SECONDS]
 
-The scene is the single-phase benchmark dam break (examples/benchmark_dam_break_r0.0125.toml;
+The scene is the single-phase benchmark dam break (benchmarks/scenes/benchmark_dam_break_r0.0125.toml;
 another --radius, e.g. 0.02 for a quick check, edits its particle radius). Three variants run
 for the same number of steps, each from t = 0 after one untimed warm-up step:
 
@@ -63,7 +63,7 @@ VARIANTS = ("single", "two_phase", "standard", "two_phase_hu_adams")
 
 def scene_dicts(radius: float, second_density: float) -> dict[str, dict]:
     """The variants of the benchmark dam break as scene dicts."""
-    path = ROOT / "examples" / "benchmark_dam_break_r0.0125.toml"
+    path = ROOT / "benchmarks" / "scenes" / "benchmark_dam_break_r0.0125.toml"
     base = tomllib.loads(path.read_text(encoding="utf-8"))
     base["simulation"]["particle_radius"] = radius
     base.setdefault("multiphase", {})["formulation"] = "density_contrast"

@@ -3,7 +3,7 @@
     python benchmarks/dam_break_benchmark.py [--radius 0.0125] [--stop-at 1.0] [--max-steps N]
 
 The scene is SPlisHSPlasH's DamBreakModel (benchmarks/peers/README.md), as
-examples/benchmark_dam_break_r*.toml for multisph and the peers' JSON for SPlisHSPlasH. Each
+benchmarks/scenes/benchmark_dam_break_r*.toml for multisph and the peers' JSON for SPlisHSPlasH. Each
 simulator runs in its own process (so peak memory is its own); figures count fluid particles
 only and steps after the first.
 """
@@ -161,7 +161,7 @@ def main() -> None:
     if args.child:
         print(json.dumps(run_multisph(args.child, args.stop_at, args.max_steps)))
         return
-    scene = ROOT / "examples" / f"benchmark_dam_break_r{args.radius}.toml"
+    scene = ROOT / "benchmarks" / "scenes" / f"benchmark_dam_break_r{args.radius}.toml"
     rounds = []
     for _ in range(args.repeat):
         pair = [_child(scene, args.stop_at, args.max_steps)]

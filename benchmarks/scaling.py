@@ -2,7 +2,7 @@
 
     python benchmarks/scaling.py [--steps 10] [--sizes 39 63 100]
 
-Each size runs in its own process: the DamBreakModel scene (examples/benchmark_dam_break_*)
+Each size runs in its own process: the DamBreakModel scene (benchmarks/scenes/benchmark_dam_break_*)
 with the block filled by n^3 particles (radius 0.5 / (n + 1)), DFSPH, float32. Reported per
 size: fluid particles, ms per step (after ``--warmup`` steps), ns per particle-step, peak
 process memory and the bytes per fluid particle that the simulation's own arrays hold.
@@ -26,7 +26,7 @@ def child(n: int, steps: int, warmup: int) -> dict:
 
     from multisph import Scene, Simulation
 
-    path = ROOT / "examples" / "benchmark_dam_break_r0.0125.toml"
+    path = ROOT / "benchmarks" / "scenes" / "benchmark_dam_break_r0.0125.toml"
     data = tomllib.loads(path.read_text())
     radius = 0.5 / (n + 1)
     data["simulation"]["particle_radius"] = radius

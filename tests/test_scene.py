@@ -9,7 +9,8 @@ import pytest
 
 from multisph import Scene, SceneError
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted([*(ROOT / "examples").glob("*.toml"), *(ROOT / "benchmarks" / "scenes").glob("*.toml")])
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
