@@ -50,7 +50,6 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
                        f"allowed are {', '.join(cases)}")
     chosen = [cases[n] for n in (names or list(cases))]
     started = _dt.datetime.now()
-    t0 = time.perf_counter()
     entries = []
     for spec in chosen:
         echo(f"validate: {spec.name} ({spec.title}), about "
@@ -68,6 +67,5 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
         failed = [f.name for f in judged if not f.passed]
         echo(f"validate: {spec.name}: {len(judged) - len(failed)} / {len(judged)} figures "
              f"pass in {seconds:.0f} s" + (f"; failed: {'; '.join(failed)}" if failed else ""))
-    paths = write_report(entries, out, quick=quick, started=started,
-                         total_seconds=time.perf_counter() - t0)
+    paths = write_report(entries, out, quick=quick, started=started, order=list(cases))
     return {"paths": paths, "passed": all(r.passed for _, r, _ in entries)}

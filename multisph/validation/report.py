@@ -1,10 +1,11 @@
-"""The validation report: ``report.md`` with its plots as PNG files beside it, ``report.html``
-(one self-contained page, the plots inlined) and ``results.json`` (every figure, for the
-README's summary table).
+"""The validation report: ``results.json`` (every figure of every case), ``report.md`` with its
+plots as PNG files beside it, and ``report.html`` (one self-contained page, the plots inlined).
 
-Per case: its reference, setup, plots of the simulation against the reference, a table of each
-figure against its limit with pass or fail, and the run time; at the top the date, version and
-machine and a summary of all cases.
+A run of some cases into a folder that holds an earlier report replaces those cases and keeps
+the others, so one case can be rerun without the rest; each case keeps its own date, machine and
+mode. Per case: its reference, setup, plots of the simulation against the reference, a table of
+each figure against its limit with pass or fail, and the run time; at the top a summary of all
+cases.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 from multisph import __version__
 from multisph.io._atomic import atomic_open
-from multisph.validation.case import Case, CaseResult
+from multisph.validation.case import Case, CaseResult, Figure
 
 __all__ = ["machine_description", "summary_rows", "write_report"]
 
@@ -45,24 +46,28 @@ def machine_description() -> str:
             f"{platform.python_version()}, {platform.system()} {platform.release()}")
 
 
+def _figure(d: dict) -> Figure:
+    return Figure(d["name"], d["value"], d["limit"], d["op"], d["unit"], d["note"])
+
+
 def _status(passed: bool | None) -> str:
-    return {True: "pass", False: "**FAIL**", None: "reported"}[passed]
+    return {True: "pass", False: "FAIL", None: "reported"}[passed]
 
 
-def _value(figure) -> str:
+def _value(figure: Figure) -> str:
     return f"{figure.value:.4g}{(' ' + figure.unit) if figure.unit else ''}"
 
 
-def summary_rows(entries: list[tuple[Case, CaseResult, float]]) -> list[tuple[str, ...]]:
-    """One row per case: name, title, judged figures passed / judged, failed figures with
-    their values, run time (s)."""
+def summary_rows(cases: dict) -> list[tuple[str, ...]]:
+    """One row per case of a results.json: name, title, judged figures passed / judged, the
+    failed figures with their values and limits, run time (s)."""
     rows = []
-    for spec, result, seconds in entries:
-        judged = [f for f in result.figures if f.judged]
+    for name, entry in cases.items():
+        judged = [f for f in map(_figure, entry["figures"]) if f.judged]
         failed = [f for f in judged if not f.passed]
-        rows.append((spec.name, spec.title, f"{len(judged) - len(failed)} / {len(judged)}",
+        rows.append((name, entry["title"], f"{len(judged) - len(failed)} / {len(judged)}",
                      "; ".join(f"{f.name} = {_value(f)} ({f.limit_text})" for f in failed)
-                     or "none", f"{seconds:.0f}"))
+                     or "none", f"{entry['seconds']:.0f}"))
     return rows
 
 
@@ -72,76 +77,108 @@ def _png(fig) -> bytes:
     return buffer.getvalue()
 
 
+def _load(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))["cases"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
 def write_report(entries: list[tuple[Case, CaseResult, float]], out: str | Path, *,
-                 quick: bool, started: _dt.datetime, total_seconds: float) -> dict[str, Path]:
-    """Write the report files into ``out``; returns their paths by kind."""
+                 quick: bool, started: _dt.datetime, order: list[str]) -> dict[str, Path]:
+    """Write the cases' plots and merge their figures into ``out``'s results.json (cases not in
+    ``entries`` are kept), then write report.md and report.html from it. ``order``: the
+    registry's case order. Returns the files by kind."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    paths = {"markdown": out / "report.md", "html": out / "report.html",
+             "json": out / "results.json"}
+    cases = _load(paths["json"])
     stamp = started.strftime("%Y-%m-%d %H:%M")
     machine = machine_description()
-    mode = "quick (coarse)" if quick else "full size"
-    header = [f"multisph {__version__}, {stamp}, {mode}", f"Machine: {machine}",
-              f"Total run time: {total_seconds / 60:.1f} min"]
-    rows = summary_rows(entries)
-
-    md = ["# multisph validation report", "", *[f"- {line}" for line in header], "",
-          "| case | what | figures passed | failed (value, limit) | run time (s) |",
-          "|---|---|---|---|---|"]
-    md += [f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} |" for r in rows]
-    doc = ["<!doctype html><html><head><meta charset='utf-8'><title>multisph validation</title>",
-           "<style>body{font-family:sans-serif;margin:2em auto;max-width:1100px;color:#222}"
-           "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;"
-           "padding:0.2em 0.6em;text-align:left}.fail{color:#b00;font-weight:bold}"
-           ".pass{color:#070}img{max-width:640px}</style></head><body>",
-           "<h1>multisph validation report</h1>",
-           "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in header) + "</ul>",
-           "<table><tr><th>case</th><th>what</th><th>figures passed</th>"
-           "<th>failed (value, limit)</th><th>run time (s)</th></tr>"]
-    doc += ["<tr>" + "".join(f"<td>{html.escape(c.replace('**', ''))}</td>" for c in r) + "</tr>"
-            for r in rows]
-    doc.append("</table>")
-    results = {"version": __version__, "date": stamp, "machine": machine, "quick": quick,
-               "total_seconds": total_seconds, "cases": {}}
     for spec, result, seconds in entries:
-        md += ["", f"## {spec.name}: {spec.title}", "", f"Reference: {spec.reference}.", "",
-               f"Setup: {result.setup}.", "", f"Run time: {seconds:.0f} s.", ""]
-        doc += [f"<h2>{html.escape(spec.name)}: {html.escape(spec.title)}</h2>",
-                f"<p>Reference: {html.escape(spec.reference)}.</p>",
-                f"<p>Setup: {html.escape(result.setup)}.</p>",
-                f"<p>Run time: {seconds:.0f} s.</p>"]
+        plots = []
         for k, (title, fig) in enumerate(result.plots):
-            data = _png(fig)
             name = f"{spec.name}_{k}.png"
             with atomic_open(out / name) as fh:
-                fh.write(data)
-            md += [f"![{title}]({name})", ""]
-            doc.append(f"<figure><img alt='{html.escape(title)}' src='data:image/png;base64,"
-                       f"{base64.b64encode(data).decode('ascii')}'><figcaption>"
-                       f"{html.escape(title)}</figcaption></figure>")
-        md += ["| figure | value | limit | result | note |", "|---|---|---|---|---|"]
-        doc.append("<table><tr><th>figure</th><th>value</th><th>limit</th><th>result</th>"
-                   "<th>note</th></tr>")
-        for f in result.figures:
-            md.append(f"| {f.name} | {_value(f)} | {f.limit_text} | {_status(f.passed)} | "
-                      f"{f.note} |")
-            css = {True: "pass", False: "fail", None: ""}[f.passed]
-            doc.append(f"<tr><td>{html.escape(f.name)}</td><td>{html.escape(_value(f))}</td>"
-                       f"<td>{html.escape(f.limit_text)}</td><td class='{css}'>"
-                       f"{_status(f.passed).replace('**', '')}</td><td>{html.escape(f.note)}"
-                       "</td></tr>")
-        doc.append("</table>")
-        results["cases"][spec.name] = {
-            "title": spec.title, "seconds": seconds, "setup": result.setup,
+                fh.write(_png(fig))
+            plots.append({"title": title, "file": name})
+        cases[spec.name] = {
+            "title": spec.title, "reference": spec.reference, "setup": result.setup,
+            "seconds": seconds, "date": stamp, "machine": machine, "version": __version__,
+            "mode": "quick" if quick else "full", "plots": plots,
             "figures": [{"name": f.name, "value": f.value, "limit": f.limit, "op": f.op,
                          "unit": f.unit, "passed": f.passed, "note": f.note}
                         for f in result.figures]}
-    doc.append("</body></html>")
-    paths = {"markdown": out / "report.md", "html": out / "report.html",
-             "json": out / "results.json"}
-    with atomic_open(paths["markdown"]) as fh:
-        fh.write(("\n".join(md) + "\n").encode("utf-8"))
-    with atomic_open(paths["html"]) as fh:
-        fh.write("\n".join(doc).encode("utf-8"))
+    rank = {name: k for k, name in enumerate(order)}
+    cases = dict(sorted(cases.items(), key=lambda kv: rank.get(kv[0], len(rank))))
     with atomic_open(paths["json"]) as fh:
-        fh.write((json.dumps(results, indent=1, allow_nan=True) + "\n").encode("utf-8"))
+        fh.write((json.dumps({"cases": cases}, indent=1) + "\n").encode("utf-8"))
+    rows = summary_rows(cases)
+    total = sum(entry["seconds"] for entry in cases.values())
+    dates = sorted({entry["date"] for entry in cases.values()})
+    modes = sorted({entry["mode"] for entry in cases.values()})
+    machines = sorted({entry["machine"] for entry in cases.values()})
+    header = [f"multisph {__version__}; cases run {dates[0]} to {dates[-1]}; "
+              f"{' and '.join(modes)} size",
+              *[f"Machine: {m}" for m in machines],
+              f"Total run time of the cases: {total / 60:.1f} min"]
+    with atomic_open(paths["markdown"]) as fh:
+        fh.write(_markdown(cases, rows, header).encode("utf-8"))
+    with atomic_open(paths["html"]) as fh:
+        fh.write(_html(cases, rows, header, out).encode("utf-8"))
     return paths
+
+
+def _markdown(cases: dict, rows, header) -> str:
+    md = ["# multisph validation report", "", *[f"- {line}" for line in header], "",
+          "| case | what | figures passed | failed (value, limit) | run time (s) |",
+          "|---|---|---|---|---|"]
+    md += [f"| {' | '.join(r)} |" for r in rows]
+    for name, entry in cases.items():
+        md += ["", f"## {name}: {entry['title']}", "", f"Reference: {entry['reference']}.", "",
+               f"Setup: {entry['setup']}.", "",
+               f"Run {entry['date']} ({entry['mode']}), {entry['seconds']:.0f} s.", ""]
+        md += [f"![{p['title']}]({p['file']})\n" for p in entry["plots"]]
+        md += ["| figure | value | limit | result | note |", "|---|---|---|---|---|"]
+        for f in map(_figure, entry["figures"]):
+            md.append(f"| {f.name} | {_value(f)} | {f.limit_text} | {_status(f.passed)} | "
+                      f"{f.note} |")
+    return "\n".join(md) + "\n"
+
+
+def _html(cases: dict, rows, header, out: Path) -> str:
+    e = html.escape
+    doc = ["<!doctype html><html><head><meta charset='utf-8'><title>multisph validation"
+           "</title><style>body{font-family:sans-serif;margin:2em auto;max-width:1100px;"
+           "color:#222}table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid "
+           "#ccc;padding:0.2em 0.6em;text-align:left}.FAIL{color:#b00;font-weight:bold}"
+           ".pass{color:#070}img{max-width:640px}</style></head><body>",
+           "<h1>multisph validation report</h1>",
+           "<ul>" + "".join(f"<li>{e(x)}</li>" for x in header) + "</ul>",
+           "<table><tr><th>case</th><th>what</th><th>figures passed</th>"
+           "<th>failed (value, limit)</th><th>run time (s)</th></tr>"]
+    doc += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in rows]
+    doc.append("</table>")
+    for name, entry in cases.items():
+        doc += [f"<h2>{e(name)}: {e(entry['title'])}</h2>",
+                f"<p>Reference: {e(entry['reference'])}.</p>",
+                f"<p>Setup: {e(entry['setup'])}.</p>",
+                f"<p>Run {e(entry['date'])} ({e(entry['mode'])}), {entry['seconds']:.0f} s.</p>"]
+        for p in entry["plots"]:
+            try:
+                data = base64.b64encode((out / p["file"]).read_bytes()).decode("ascii")
+            except OSError:
+                continue
+            doc.append(f"<figure><img alt='{e(p['title'])}' src='data:image/png;base64,"
+                       f"{data}'><figcaption>{e(p['title'])}</figcaption></figure>")
+        doc.append("<table><tr><th>figure</th><th>value</th><th>limit</th><th>result</th>"
+                   "<th>note</th></tr>")
+        for f in map(_figure, entry["figures"]):
+            status = _status(f.passed)
+            doc.append(f"<tr><td>{e(f.name)}</td><td>{e(_value(f))}</td>"
+                       f"<td>{e(f.limit_text)}</td><td class='{status}'>{status}</td>"
+                       f"<td>{e(f.note)}</td></tr>")
+        doc.append("</table>")
+    doc.append("</body></html>")
+    return "\n".join(doc) + "\n"
