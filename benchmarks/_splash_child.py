@@ -1,4 +1,4 @@
-"""Child process for :mod:`benchmarks.splishsplash_runner`.
+"""Child process for :mod:`benchmarks._splishsplash_runner`.
 
 Runs one SPlisHSPlasH scene through the ``pysplishsplash`` wheel and writes the
 raw measurements as JSON to a file. It must run inside the dedicated virtual

@@ -3,7 +3,8 @@
     python benchmarks/contrast_overhead.py [--radius 0.0125] [--steps 200] [--rounds 3]
         [--chunk 10] [--second-density 500] [--wait-quiet SECONDS]
 
-The scene is the single-phase benchmark dam break (benchmarks/scenes/benchmark_dam_break_r0.0125.toml;
+The scene is the single-phase benchmark dam break
+(benchmarks/scenes/benchmark_dam_break_r0.0125.toml;
 another --radius, e.g. 0.02 for a quick check, edits its particle radius). Three variants run
 for the same number of steps, each from t = 0 after one untimed warm-up step:
 

@@ -3,7 +3,8 @@
     python benchmarks/dam_break_benchmark.py [--radius 0.0125] [--stop-at 1.0] [--max-steps N]
 
 The scene is SPlisHSPlasH's DamBreakModel (benchmarks/peers/README.md), as
-benchmarks/scenes/benchmark_dam_break_r*.toml for multisph and the peers' JSON for SPlisHSPlasH. Each
+benchmarks/scenes/benchmark_dam_break_r*.toml for multisph and the peers' JSON for SPlisHSPlasH.
+Each
 simulator runs in its own process (so peak memory is its own); figures count fluid particles
 only and steps after the first.
 """
@@ -120,14 +121,14 @@ ROWS = [
 
 def _peer(radius: str, stop_at: float, max_steps: int | None) -> dict:
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from splishsplash_runner import run_splishsplash
+    from _splishsplash_runner import run_splishsplash
 
     peer = run_splishsplash(PEERS / f"DamBreakModel_DFSPH_r{radius}.json", stop_at, max_steps)
     return peer_figures(peer)
 
 
 def peer_figures(peer: dict) -> dict:
-    """SPlisHSPlasH's figures (from splishsplash_runner) under the names of run_multisph."""
+    """SPlisHSPlasH's figures (from _splishsplash_runner) under the names of run_multisph."""
     return {
         "simulator": "SPlisHSPlasH",
         "fluid_particles": peer.get("fluid_particles"),

@@ -31,8 +31,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _splishsplash_runner import run_splishsplash  # noqa: E402
 from dam_break_benchmark import PEERS, ROOT, ROWS, _child, peer_figures  # noqa: E402
-from splishsplash_runner import run_splishsplash  # noqa: E402
 
 QUIET = 0.1  # a run is "quiet" when other processes used under 10 % of the cores
 # variant: (multisph scene, SPlisHSPlasH scene)

@@ -1,9 +1,10 @@
 """Does SPlisHSPlasH lead the Martin & Moyce (1952) dam-break data as multisph does?
 
 Measures the surge front Z = x_front / a at T = t sqrt(2 g / a) = 1.22, 2.00, 2.55 (the data
-points of tests/data/dam_break_martin_moyce_1952.csv with 1 <= T <= 3) for the 2D dam break of
-tests/physics/test_dam_break.py, in multisph and in SPlisHSPlasH (``pysplishsplash`` 2.19.0, the
-C++ reference code, run in ``benchmarks/.venv-splash`` through a child process,
+points of multisph/validation/data/dam_break_martin_moyce_1952.csv with 1 <= T <= 3) for the
+2D dam break of multisph.validation.dam_break, in multisph and in SPlisHSPlasH
+(``pysplishsplash`` 2.19.0, the C++ reference code, run in
+``benchmarks/.venv-splash`` through a child process,
 ``benchmarks/_splash_front_child.py``), and prints the lead Z_sim / Z_data - 1 of each.
 
 The scene: a water column x in [0, a], y in [0, 2a] (a = 0.25 m) at rest against the back wall of
@@ -59,9 +60,16 @@ BENCH_DIR = Path(__file__).resolve().parent
 ROOT = BENCH_DIR.parent
 sys.path.insert(0, str(BENCH_DIR))
 sys.path.insert(1, str(ROOT))  # multisph from this checkout when not installed
-sys.path.insert(2, str(ROOT / "tests" / "physics"))  # the test's scene, front and delays
-from splishsplash_runner import ensure_venv, splash_env  # noqa: E402
-from test_dam_break import DATA, A, G, dam_scene, start_delays, surge_front  # noqa: E402
+from _splishsplash_runner import ensure_venv, splash_env  # noqa: E402
+
+from multisph.validation.dam_break import (  # noqa: E402
+    DATA,
+    A,
+    G,
+    dam_scene,
+    start_delays,
+    surge_front,
+)
 
 BOX_MESH = ROOT / "benchmarks" / "peers" / "models" / "UnitBox.obj"
 CHILD = BENCH_DIR / "_splash_front_child.py"
@@ -283,8 +291,8 @@ def main(argv: list[str] | None = None) -> int:
             print(row)
     print("\nstart delay dT of the data (from the interpolated fronts, as in the test):")
     for name, col in columns.items():
-        lead = col["interp"] / A / z_data - 1.0
-        print(f"  {name}: " + ", ".join(f"{v:.3f}" for v in start_delays(lead)))
+        delays = start_delays(points[:, 0], col["interp"] / A)
+        print(f"  {name}: " + ", ".join(f"{v:.3f}" for v in delays))
     print()
     for line in notes:
         print(line)

@@ -1,16 +1,12 @@
-"""The two-layer tank's check figures for any solver and density ratio, as the tests compute them.
+"""The two-layer tank's check figures for one solver and any density ratios.
 
     python benchmarks/two_layer_figures.py SOLVER RATIO [RATIO ...]
 
-SOLVER is a key of ``tests/multiphase/layered.py``'s SOLVERS (``dfsph``, ``iisph``,
+SOLVER is a key of ``multisph.validation.two_layer.SOLVERS`` (``dfsph``, ``iisph``,
 ``wcsph_sound_speed``, ``dfsph_hu_adams``, ``wcsph_hu_adams``, ...). Each ratio is settled and
-averaged exactly as ``tests/multiphase/test_two_layer.py`` does (``layered.settle``), and one
-JSON line per ratio gives the figures its checks compare with their limits: the largest band
-error of the layered hydrostatic profile (5 %), the pressure jump at the interface (5 %), the
-interface height's spread in spacings (0.5) and mean offset, the largest interface density
-error (1 %), the largest speed (limit given), the steps and the wall time. This is how the
-README's two-layer tables were measured, including the cases too slow for the suite
-(WCSPH 1:1000 with the coupled step: 522 k steps).
+averaged as ``multisph validate two_layer`` does, and one JSON line per ratio gives the figures
+its checks compare with their limits (``multisph.validation.two_layer.figures_of``), the steps
+and the wall time: a single cell of the validation matrix, or a variant outside it.
 """
 
 from __future__ import annotations
@@ -18,41 +14,16 @@ from __future__ import annotations
 import json
 import sys
 import time
-from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "multiphase"))
-
-from layered import (  # noqa: E402
-    GRAVITY,
-    LAYER,
-    SOLVERS,
-    SPACING,
-    interface_height,
-    profile_errors,
-    settle,
-    two_layer_scene,
-)
+from multisph.validation.two_layer import SOLVERS, figures_of, settle, two_layer_scene
 
 
 def figures(solver: str, ratio: float) -> dict:
     start = time.perf_counter()
     result, sim = settle(two_layer_scene(ratio, solver))
-    bands, jump = profile_errors(result, sim.support_radius)
-    heights, _, _ = interface_height(result)
-    y = result["position"][:, 1]
-    near = np.abs(y - heights.mean()) < sim.support_radius
-    density = np.abs(result["density"][near] / result["rest_density"][near] - 1.0).max()
-    return {
-        "solver": solver, "ratio": ratio, "steps": sim.step_count,
-        "seconds": round(time.perf_counter() - start, 1),
-        "band_error": float(np.abs(bands).max()), "jump": float(jump),
-        "flat_std_spacings": float(heights.std() / SPACING),
-        "flat_mean_offset_spacings": float((heights.mean() - LAYER) / SPACING),
-        "interface_density_error": float(density), "max_speed": result["max_speed"],
-        "speed_limit": 0.01 * float(np.sqrt(GRAVITY * 2 * LAYER)),
-    }
+    return {"solver": solver, "ratio": ratio, "steps": sim.step_count,
+            "seconds": round(time.perf_counter() - start, 1),
+            **figures_of(result, sim.support_radius)}
 
 
 def main(argv: list[str]) -> int:

@@ -215,7 +215,7 @@ def test_total_by_agrees_with_the_emission():
 # SPlisHSPlasH 2.19.0's emitter boundary in its DoubleDamBreakMultiPhase scene (emitter 8 x 3
 # particles at (-0.2, 0.75, 0) along +x, radius 0.025, support 0.1): the extremes of its 1988
 # boundary particles, read from the wheel (Simulation.getBoundaryModel(1).getPosition) with the
-# box's resources linked (session 8). The box is open at x = -0.1.
+# box's resources linked. The box is open at x = -0.1.
 SPLASH_EMITTER_BOX_MIN = (-0.311547, 0.596623, -0.292811)
 SPLASH_EMITTER_BOX_MAX_YZ = (0.903377, 0.292811)
 

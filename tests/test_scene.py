@@ -10,7 +10,8 @@ import pytest
 from multisph import Scene, SceneError
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = sorted([*(ROOT / "examples").glob("*.toml"), *(ROOT / "benchmarks" / "scenes").glob("*.toml")])
+EXAMPLES = sorted([*(ROOT / "examples").glob("*.toml"),
+                   *(ROOT / "benchmarks" / "scenes").glob("*.toml")])
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])

@@ -102,6 +102,36 @@ def front_figures(radius: float, max_dt: float, solver: str = "dfsph") -> dict:
             "y_min": float(sim.state.position[:, 1].min())}
 
 
+PEER_LIMIT = 0.05
+PEER_WINDOW = (1.0, 3.0)
+
+
+def peer_fronts(radius: float = 0.005) -> dict | None:
+    """SPlisHSPlasH's front on the same scene (Akinci boundary particles, the same lattice and
+    settings), from ``benchmarks/martin_moyce_peer.py`` of a source checkout, interpolated at
+    the data's T in [1, 3]. None when the checkout's benchmarks or SPlisHSPlasH's environment
+    (``benchmarks/.venv-splash``, made by the benchmark) are not there."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "martin_moyce_peer.py"
+    venv = script.parent / ".venv-splash" / "bin" / "python"
+    if not (script.exists() and venv.exists()):
+        return None
+    with tempfile.TemporaryDirectory(prefix="multisph-peer-") as tmp:
+        out = Path(tmp) / "peer.json"
+        proc = subprocess.run([sys.executable, str(script), "--radius", repr(radius),
+                               "--methods", "akinci", "--skip-multisph", "--json", str(out)],
+                              capture_output=True, text=True, timeout=3600, check=False)
+        if proc.returncode != 0 or not out.exists():
+            raise RuntimeError("benchmarks/martin_moyce_peer.py failed: "
+                               + " ".join((proc.stdout + proc.stderr).split())[-300:])
+        raw = json.loads(out.read_text(encoding="utf-8"))
+    return {"T": np.array(raw["T"]), "Z": np.array(raw["splash akinci"]["interp"]) / A}
+
+
 def _plot(runs: dict):
     from matplotlib.figure import Figure as MplFigure
 
@@ -142,6 +172,20 @@ def run_case(quick: bool) -> CaseResult:
             Figure(f"{label}: particles removed", run["removed"], 0, "<="),
             Figure(f"{label}: run time", time.perf_counter() - start, unit="s"),
         ]
+    peer = None if quick else peer_fronts()
+    if peer is None:
+        figures.append(Figure("SPlisHSPlasH front, 25 across: not run", float("nan"),
+                              note="needs a source checkout with benchmarks/.venv-splash "
+                                   "(python benchmarks/martin_moyce_peer.py makes it)"))
+    else:
+        ours = runs["DFSPH, 25 across"]
+        Z_ours = np.interp(peer["T"], ours["T"], ours["Z"])
+        deviation = Z_ours / peer["Z"] - 1.0
+        figures.append(Figure("DFSPH, 25 across: front against SPlisHSPlasH's (largest)",
+                              float(deviation[np.argmax(np.abs(deviation))]), PEER_LIMIT,
+                              "abs<", note="T = " + ", ".join(f"{t:.2f}" for t in peer["T"])
+                              + "; " + ", ".join(f"{d:+.1%}" for d in deviation)))
+        runs["SPlisHSPlasH 2.19.0 (Akinci), 25 across"] = peer
     return CaseResult(figures, setup="column 0.25 x 0.5 m in a 1.4 x 0.75 m box, XSPH 0.01, "
                       "default tolerances; " + "; ".join(s[0] for s in setups),
                       plots=[("Surge front Z(T)", _plot(runs))])

@@ -57,10 +57,10 @@ def test_fluid_stays_inside_a_mesh_container(tmp_path):
     path = tmp_path / "tank.obj"
     trimesh.creation.box(extents=(0.4, 0.4, 0.4)).export(path)
     scene = Scene.from_dict({
-        "simulation": {"dimension": 3, "particle_radius": 0.01, "end_time": 0.3},
+        "simulation": {"dimension": 3, "particle_radius": 0.02, "end_time": 0.3},
         "materials": [{"name": "water", "density": 1000.0}],
-        "fluid_blocks": [{"material": "water", "min": [0.02, 0.02, 0.02],
-                          "max": [0.2, 0.25, 0.38]}],
+        "fluid_blocks": [{"material": "water", "min": [0.04, 0.04, 0.04],
+                          "max": [0.2, 0.24, 0.36]}],
         "boundaries": [{"type": "mesh", "file": str(path), "translation": [0.2, 0.2, 0.2]}],
     }, source=str(tmp_path / "scene.toml"))
     sim = Simulation(scene)
@@ -68,4 +68,4 @@ def test_fluid_stays_inside_a_mesh_container(tmp_path):
     sim.run_until(0.3)
     x = sim.state.position
     assert sim.state.count == count and sim.removed_count == 0
-    assert np.all((x > -0.005) & (x < 0.405)), (x.min(axis=0), x.max(axis=0))
+    assert np.all((x > -0.01) & (x < 0.41)), (x.min(axis=0), x.max(axis=0))

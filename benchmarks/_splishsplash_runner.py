@@ -24,7 +24,7 @@ Timings come from two sources, both over the steps after the first:
 
 Command line::
 
-    python benchmarks/splishsplash_runner.py SCENE.json --stop-at 1.0 \
+    python benchmarks/_splishsplash_runner.py SCENE.json --stop-at 1.0 \
         [--max-steps N] [--threads T] [--json OUT]
 """
 
