@@ -98,7 +98,8 @@ class Simulation:
         self.emitter_walls = [e.wall_samples(self.support_radius) if e.walls else None
                               for e in self.emitters]
         samples = sample_boundaries(s["boundaries"], self.particle_diameter, periodic, self.dim,
-                                    extra=[w for w in self.emitter_walls if w is not None])
+                                    extra=[w for w in self.emitter_walls if w is not None],
+                                    extra_wall=s["viscosity"]["boundary"])
 
         if sim["domain_min"] is not None:
             lower, upper = np.array(sim["domain_min"]), np.array(sim["domain_max"])

@@ -2,7 +2,10 @@
 
 Shapes (``[[boundaries]] type``): ``box`` (a container, fluid inside), ``box_obstacle`` (fluid
 outside), ``sphere`` (fluid outside) and ``mesh`` (a triangle mesh, OBJ/STL, sampled on its
-surface). To add a boundary method, add a module next to ``akinci2012.py`` and register it.
+surface). Each entry has a wall condition for the viscosity, ``wall = "free_slip" | "no_slip"``
+(default ``[viscosity] boundary``), and a box one per face (``wall_faces``); every boundary
+particle carries its entry's (face's) condition in :attr:`WallParticles.no_slip`. To add a
+boundary method, add a module next to ``akinci2012.py`` and register it.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import numpy as np
 from multisph.boundary.akinci2012 import compute_boundary_volumes
 from multisph.boundary.shapes import SHAPES, sample_boundary
 from multisph.neighbors import Grid
+from multisph.scene.scene import box_faces
 from multisph.state import BoundaryParticles
 
 BOUNDARY_METHODS = {"akinci2012": compute_boundary_volumes}
@@ -27,33 +31,65 @@ class BoundarySamples:
     normal: np.ndarray
     depth: np.ndarray
     lattice: np.ndarray  # bool: the particle belongs to an entry with ``volume = "lattice"``
+    no_slip: np.ndarray  # bool: the particle's wall is no-slip (else free-slip)
+
+
+@dataclass
+class WallParticles(BoundaryParticles):
+    """Boundary particles with their wall condition: ``no_slip[b]`` (bool) says whether b
+    enters the viscosity as a no-slip wall (Morris et al. 1997, section 3.3)."""
+
+    no_slip: np.ndarray
+
+
+def wall_flags(spec: dict, normal: np.ndarray, default: str = "free_slip") -> np.ndarray:
+    """The no-slip flag of each particle of one entry (``normal``: its particles' normals).
+
+    A box container's particle belongs to the face whose plane it lies deepest behind (its
+    normal is that face's, pointing into the box: +e_k below min[k], -e_k beyond max[k]), so
+    the faces' conditions meet at the edges and corners without overlap; a corner particle
+    takes the condition of the face it is deepest behind.
+    """
+    wall = spec.get("wall") or default
+    faces = spec.get("wall_faces")
+    if spec["type"] != "box" or not faces:
+        return np.full(len(normal), wall == "no_slip")
+    dim = normal.shape[1]
+    axis = np.argmax(np.abs(normal), axis=1)
+    side = (normal[np.arange(len(normal)), axis] < 0.0).astype(int)  # 0: min face, 1: max
+    no_slip = np.array([faces.get(name, wall) == "no_slip" for name in box_faces(dim)])
+    return no_slip[2 * axis + side]
 
 
 def sample_boundaries(specs: list[dict], spacing: float, periodic, dim: int,
-                      extra=()) -> BoundarySamples:
+                      extra=(), extra_wall: str = "free_slip") -> BoundarySamples:
     """Sample every boundary entry of a scene at the fluid's particle spacing; ``extra``:
-    further (points, normals, depths) samples with Akinci volumes (emitter walls)."""
+    further (points, normals, depths) samples with Akinci volumes (emitter walls), whose wall
+    condition is ``extra_wall``."""
     parts = [sample_boundary(spec, spacing, periodic) for spec in specs] + list(extra)
     if not parts:
         empty = np.zeros((0, dim))
-        return BoundarySamples(empty, empty.copy(), np.zeros(0), np.zeros(0, dtype=bool))
+        none = np.zeros(0, dtype=bool)
+        return BoundarySamples(empty, empty.copy(), np.zeros(0), none, none.copy())
     flags = [spec["volume"] == "lattice" for spec in specs] + [False] * len(extra)
     lattice = [np.full(len(p[0]), flag) for p, flag in zip(parts, flags, strict=True)]
+    no_slip = ([wall_flags(spec, p[1]) for spec, p in zip(specs, parts, strict=False)]
+               + [np.full(len(p[0]), extra_wall == "no_slip") for p in extra])
     return BoundarySamples(*(np.concatenate([p[k] for p in parts]) for k in range(3)),
-                           np.concatenate(lattice))
+                           np.concatenate(lattice), np.concatenate(no_slip).astype(bool))
 
 
 def build_boundary(samples: BoundarySamples, method: str, grid: Grid, kernel_kind: int,
-                   particle_volume: float, dtype) -> BoundaryParticles:
+                   particle_volume: float, dtype) -> WallParticles:
     """Boundary particles with volumes from ``method`` (all entries together, since entries
     that touch share their neighbourhoods). Entries with ``volume = "lattice"`` are thick walls
     that continue the fluid lattice, so their particles get the fluid particles' volume."""
     position = samples.position.astype(dtype)
     volume = BOUNDARY_METHODS[method](position, grid, kernel_kind, dtype)
     volume[samples.lattice] = particle_volume
-    return BoundaryParticles(position, volume, samples.normal.astype(dtype),
-                             samples.depth.astype(dtype))
+    return WallParticles(position, volume, samples.normal.astype(dtype),
+                         samples.depth.astype(dtype), samples.no_slip.copy())
 
 
-__all__ = ["BOUNDARY_METHODS", "SHAPES", "BoundarySamples", "build_boundary",
-           "compute_boundary_volumes", "sample_boundaries", "sample_boundary"]
+__all__ = ["BOUNDARY_METHODS", "SHAPES", "BoundarySamples", "WallParticles", "build_boundary",
+           "compute_boundary_volumes", "sample_boundaries", "sample_boundary", "wall_flags"]

@@ -146,8 +146,15 @@ BLOCK_KEYS = {
     "jitter": ("float", 0.0, (0.0, 0.5)),
     "seed": ("int", 0, (0, 2**31 - 1)),
 }
+WALL_CONDITIONS = ("free_slip", "no_slip")
 BOUNDARY_KEYS = {
-    "box": {"min": ("vector", _REQUIRED, None), "max": ("vector", _REQUIRED, None)},
+    "box": {
+        "min": ("vector", _REQUIRED, None),
+        "max": ("vector", _REQUIRED, None),
+        # per-face overrides of ``wall``, faces named by axis and side like min/max:
+        # { y_min = "no_slip", y_max = "free_slip" } (x_min ... z_max, z in 3D only)
+        "wall_faces": ("table", None, None),
+    },
     "box_obstacle": {"min": ("vector", _REQUIRED, None), "max": ("vector", _REQUIRED, None)},
     "sphere": {"center": ("vector", _REQUIRED, None), "radius": ("float", _REQUIRED, "positive")},
     "mesh": {
@@ -180,6 +187,8 @@ BOUNDARY_COMMON = {
     "type": ("choice", _REQUIRED, ("box", "box_obstacle", "sphere", "mesh")),
     "layers": ("int", None, (1, 8)),  # default: 2 for boxes (lattice walls), 1 otherwise
     "volume": ("choice", "auto", ("auto", "akinci2012", "lattice")),
+    # the wall condition of the viscosity on this boundary; default [viscosity] boundary
+    "wall": ("choice", None, WALL_CONDITIONS),
 }
 SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "shifting",
             "boundary_handling",
@@ -268,6 +277,10 @@ class _Validator:
                                and 0.0 <= v <= 1.0 for v in value)):
                 self.fail(where, key, value, "must be a list of 3 numbers in [0, 1] (r, g, b)")
             return [float(v) for v in value]
+        if kind == "table":
+            if not isinstance(value, dict):
+                self.fail(where, key, value, "must be a table")
+            return dict(value)
         if kind == "bools":
             if (not isinstance(value, list) or len(value) != self.dim or
                     not all(isinstance(v, bool) for v in value)):
@@ -480,6 +493,27 @@ def _array_of_tables(data: dict, key: str, source: str) -> list:
     return items
 
 
+def box_faces(dim: int) -> list[str]:
+    """The faces of a box, named by axis and side: x_min, x_max, y_min, ... (min/max keys)."""
+    return [f"{axis}_{side}" for axis in "xyz"[:dim] for side in ("min", "max")]
+
+
+def _wall_faces(v: _Validator, where: str, table: dict, wall: str, periodic) -> dict:
+    """The wall condition of every face of a box: ``wall`` where ``table`` names none."""
+    faces = box_faces(v.dim)
+    for face, value in table.items():
+        if face not in faces:
+            v.fail(where, f"wall_faces.{face}", value,
+                   f"unknown face; a {v.dim}D box has faces " + ", ".join(faces))
+        v.value(where, f"wall_faces.{face}", value, "choice", WALL_CONDITIONS)
+        axis = faces.index(face) // 2
+        if periodic[axis]:
+            v.fail(where, f"wall_faces.{face}", value,
+                   f"axis {face[0]} is periodic ([simulation] periodic), so the box has no "
+                   "wall there")
+    return {face: table.get(face, wall) for face in faces}
+
+
 def validate(data: dict, source: str) -> dict:
     """Check every key of a scene dict and fill defaults; raise :class:`SceneError`."""
     if not isinstance(data, dict):
@@ -646,6 +680,11 @@ def validate(data: dict, source: str) -> dict:
             if not path.is_file():
                 v.fail(where, "file", spec["file"], f"no such mesh file ({path})")
             spec["file"] = str(path)
+        if spec["wall"] is None:
+            spec["wall"] = out["viscosity"]["boundary"]
+        if kind == "box":
+            spec["wall_faces"] = _wall_faces(v, where, spec["wall_faces"] or {}, spec["wall"],
+                                             sim["periodic"])
         spacing = 2.0 * sim["particle_radius"]
         thick_box = kind in ("box", "box_obstacle") and spec["layers"] >= 2
         off_lattice = [k for k in range(dim) if thick_box and not _whole_spacings(

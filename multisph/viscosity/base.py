@@ -12,14 +12,16 @@ class ViscosityModel:
     """A viscosity method: adds to accelerations and/or corrects velocities.
 
     ``add_acceleration`` runs with the other non-pressure forces; ``correct_velocity`` runs after
-    the pressure solve (XSPH-style smoothing). Both default to doing nothing.
+    the pressure solve (XSPH-style smoothing). Both default to doing nothing. A model that
+    couples the fluid to walls reads each boundary particle's wall condition from
+    ``sim.boundary.no_slip`` (from the scene's ``[[boundaries]] wall`` and ``wall_faces``,
+    whose default is ``[viscosity] boundary``).
     """
 
     name = "base"
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-        self.no_slip = settings.get("boundary", "free_slip") == "no_slip"
 
     def add_acceleration(self, sim: Simulation) -> None:  # noqa: B027
         pass

@@ -13,7 +13,7 @@ from multisph.viscosity.base import ViscosityModel
 def morris_viscosity(
     position, velocity, density, mass, force_scale, rest_density, nu, f_start, f_end, f_index,
     f_grad, b_position, b_volume, b_normal, b_depth, b_start, b_end, b_index, b_grad,
-    smoothing_length, spacing, no_slip, period, out,
+    b_no_slip, smoothing_length, spacing, any_no_slip, period, out,
 ):
     """a_i += s_i sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2)
     v_ij.
@@ -21,12 +21,15 @@ def morris_viscosity(
     Morris et al. 1997, eq. 8, with dynamic viscosity mu = rho0 nu per particle. ``density``,
     ``mass`` and s = ``force_scale`` are the multiphase formulation's fields (weights w and
     densities; in the density-contrast formulation this is the viscosity force of Solenthaler
-    & Pajarola 2008, eq. 8, with m_j / rho_j = 1 / delta_j). With
-    ``no_slip`` the boundary particles enter with mass rho0_i V_b, density rho0_i and the
+    & Pajarola 2008, eq. 8, with m_j / rho_j = 1 / delta_j). The boundary particles b with
+    ``b_no_slip[b]`` (no-slip walls) enter with mass rho0_i V_b, density rho0_i and the
     fluid's viscosity, and with the extrapolated velocity of Morris et al. 1997 (section 3.3):
     v_ib = beta v_i, beta = min(1.5, 1 + d_b / d_i), where d_b is the boundary particle's depth
     behind the wall plane and d_i the fluid particle's distance in front of it, so that the
-    velocity vanishes on the wall plane itself rather than on the boundary particles.
+    velocity vanishes on the wall plane itself rather than on the boundary particles. The
+    others (free-slip walls) do not enter: no shear stress acts across the wall, so the
+    velocity gradient normal to it vanishes there. ``any_no_slip`` (some b is no-slip) skips
+    the walls' pairs where none is.
 
     Components are spelled out (a loop over a run-time dim is not unrolled) and 1 / rho_i is
     taken out of the sum: 12 to 8 ms per call on the benchmark dam break.
@@ -68,9 +71,11 @@ def morris_viscosity(
         a0 *= inv_rho
         a1 *= inv_rho
         a2 *= inv_rho
-        if no_slip:
+        if any_no_slip:
             for s in range(b_start[i], b_end[i]):
                 b = b_index[s]
+                if not b_no_slip[b]:
+                    continue
                 r2 = 0.0
                 dot = 0.0
                 front = 0.0
@@ -96,7 +101,8 @@ def morris_viscosity(
 
 
 class Morris1997(ViscosityModel):
-    """Laplacian viscosity with kinematic viscosity in m^2/s per material."""
+    """Laplacian viscosity with kinematic viscosity in m^2/s per material; each boundary
+    particle is a no-slip or a free-slip wall by its flag ``sim.boundary.no_slip``."""
 
     name = "morris1997"
 
@@ -107,8 +113,8 @@ class Morris1997(ViscosityModel):
             s.position, s.velocity, f.density, f.weight, f.scale, s.rest_density,
             s.kinematic_viscosity,
             fl.start, fl.end, fl.index, fl.gradient, b.position, b.volume, b.normal, b.depth,
-            bl.start, bl.end, bl.index, bl.gradient, sim.smoothing_length,
-            sim.particle_diameter, self.no_slip, sim.period, s.acceleration,
+            bl.start, bl.end, bl.index, bl.gradient, b.no_slip, sim.smoothing_length,
+            sim.particle_diameter, bool(b.no_slip.any()), sim.period, s.acceleration,
         )
 
     def time_step_limit(self, sim) -> float:

@@ -41,7 +41,11 @@ def xsph_correction(position, velocity, density, mass, f_start, f_end, f_index, 
 
 
 class XSPH(ViscosityModel):
-    """Velocity smoothing with factor ``xsph_factor`` (dimensionless, typically 0.01-0.5)."""
+    """Velocity smoothing with factor ``xsph_factor`` (dimensionless, typically 0.01-0.5).
+
+    The smoothing averages over fluid neighbours only, so the walls' condition (``no_slip``
+    flags) does not enter: an XSPH fluid slips along every wall.
+    """
 
     name = "xsph"
 
