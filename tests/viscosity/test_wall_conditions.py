@@ -229,3 +229,42 @@ def test_wall_defaults_to_the_viscosity_setting():
     assert spec["wall"] == "no_slip"
     assert spec["wall_faces"] == {"x_min": "no_slip", "x_max": "no_slip", "y_min": "no_slip",
                                   "y_max": "free_slip"}
+
+
+def test_toml_syntax(tmp_path):
+    path = tmp_path / "channel.toml"
+    path.write_text("""
+[simulation]
+dimension = 2
+particle_radius = 0.02
+
+[viscosity]
+method = "morris1997"
+boundary = "free_slip"
+
+[[materials]]
+name = "water"
+density = 1000.0
+
+[[fluid_blocks]]
+material = "water"
+min = [0.0, 0.0]
+max = [0.4, 0.2]
+
+[[boundaries]]
+type = "box"
+min = [0.0, 0.0]
+max = [0.4, 0.4]
+wall_faces = { y_min = "no_slip", y_max = "no_slip" }
+
+[[boundaries]]
+type = "sphere"
+center = [0.2, 0.3]
+radius = 0.04
+wall = "no_slip"
+""", encoding="utf-8")
+    box, sphere = Scene.from_toml(path).settings["boundaries"]
+    assert box["wall"] == "free_slip"
+    assert [face for face, value in box["wall_faces"].items() if value == "no_slip"] == [
+        "y_min", "y_max"]
+    assert sphere["wall"] == "no_slip"
