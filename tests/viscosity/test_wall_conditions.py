@@ -99,7 +99,7 @@ def mixed():
 
 def test_half_poiseuille_profile(mixed):
     """Measured (16 rows, t = 0.6 s): L2 error 0.020, wall velocity 0.02 of the lid's,
-    lid shear 0.001 of the floor's."""
+    lid shear 0.0004 of the floor's."""
     error, wall_velocity, lid_shear = mixed
     assert error < 0.05, mixed
     assert abs(wall_velocity) < 0.05, mixed
@@ -108,7 +108,7 @@ def test_half_poiseuille_profile(mixed):
 
 def test_no_slip_lid_fails_the_profile_check():
     """The check discriminates: a no-slip lid makes the full channel of width L (the lid's
-    shear is then minus the floor's)."""
+    shear is then of the opposite sign to the floor's and as large)."""
     error, _, lid_shear = profile_checks("no_slip", "no_slip")
     assert error > 0.5
     assert lid_shear < -0.5
