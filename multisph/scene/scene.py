@@ -499,7 +499,8 @@ def box_faces(dim: int) -> list[str]:
 
 
 def _wall_faces(v: _Validator, where: str, table: dict, wall: str, periodic) -> dict:
-    """The wall condition of every face of a box: ``wall`` where ``table`` names none."""
+    """The wall condition of every face of a box that has walls (not on a periodic axis):
+    ``wall`` where ``table`` names none. The result validates again as given."""
     faces = box_faces(v.dim)
     for face, value in table.items():
         if face not in faces:
@@ -511,7 +512,7 @@ def _wall_faces(v: _Validator, where: str, table: dict, wall: str, periodic) -> 
             v.fail(where, f"wall_faces.{face}", value,
                    f"axis {face[0]} is periodic ([simulation] periodic), so the box has no "
                    "wall there")
-    return {face: table.get(face, wall) for face in faces}
+    return {face: table.get(face, wall) for i, face in enumerate(faces) if not periodic[i // 2]}
 
 
 def validate(data: dict, source: str) -> dict:

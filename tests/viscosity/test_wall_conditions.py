@@ -227,8 +227,9 @@ def test_wall_defaults_to_the_viscosity_setting():
                             "boundaries": [{**box, "wall_faces": {"y_max": "free_slip"}}]}
                            ).settings["boundaries"][0]
     assert spec["wall"] == "no_slip"
-    assert spec["wall_faces"] == {"x_min": "no_slip", "x_max": "no_slip", "y_min": "no_slip",
-                                  "y_max": "free_slip"}
+    assert spec["wall_faces"] == {"y_min": "no_slip", "y_max": "free_slip"}  # x is periodic
+    again = {**SCENE_2D, "viscosity": {"boundary": "free_slip"}, "boundaries": [spec]}
+    assert Scene.from_dict(again).settings["boundaries"][0] == spec
 
 
 def test_toml_syntax(tmp_path):
