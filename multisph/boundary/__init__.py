@@ -47,8 +47,8 @@ def wall_flags(spec: dict, normal: np.ndarray, default: str = "free_slip") -> np
 
     A box container's particle belongs to the face whose plane it lies deepest behind (its
     normal is that face's, pointing into the box: +e_k below min[k], -e_k beyond max[k]), so
-    the faces' conditions meet at the edges and corners without overlap; a corner particle
-    takes the condition of the face it is deepest behind.
+    the faces' conditions meet at the edges and corners without overlap; a particle as deep
+    behind two planes (the diagonal of an edge) takes the face of the earlier axis (x, y, z).
     """
     wall = spec.get("wall") or default
     faces = spec.get("wall_faces")
