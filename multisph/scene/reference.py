@@ -198,7 +198,8 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "Zhu 1997, with each material's `viscosity`)."),
         "boundary": (
             "Walls in the morris1997 viscosity: `free_slip`, or `no_slip` (the wall velocity "
-            "extrapolated as Morris et al. 1997, sec. 3.3, so it vanishes on the wall plane)."),
+            "extrapolated as Morris et al. 1997, sec. 3.3, so it vanishes on the wall plane). "
+            "The default of every boundary's `wall` (and of emitter walls)."),
         "xsph_factor": "epsilon of the XSPH velocity smoothing.",
     },
     "shifting": {
@@ -305,6 +306,13 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "fluid's particle volume: thick box walls on the fluid lattice, whole spacings "
             "long) or `auto` (lattice for boxes with layers >= 2 that fit the spacing, "
             "akinci2012 otherwise)."),
+        "wall": (
+            "`free_slip` or `no_slip`: this boundary's condition in the morris1997 viscosity. "
+            "Unset: `[viscosity] boundary`. XSPH fluids slip along every wall."),
+        "box.wall_faces": (
+            "Per face of a box container, e.g. `{ y_min = \"no_slip\", y_max = \"no_slip\" }`: "
+            "faces `x_min` ... `z_max` (z in 3D only; none on a periodic axis); unlisted faces "
+            "take `wall`."),
         "box.min": "Lower corner of the box.",
         "box.max": "Upper corner of the box.",
         "box_obstacle.min": "Lower corner of the obstacle.",
