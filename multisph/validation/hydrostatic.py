@@ -86,6 +86,32 @@ SOLVERS = {
 SPACING, SUPPORT = 2.0 * RADIUS, 4.0 * RADIUS
 
 
+def wall_rows(solver: dict, wall_pressure: str):
+    """Settled tank with the given ``[boundary_handling] pressure``: the mean of
+    p / rho0 g (H - y) and the mean distance from the wall face (in spacings) of the left,
+    right and floor rows (below the top four layers), and the settled arrays.
+
+    Hydrostatics asks p(y) = rho0 g (H - y) in the rows next to the walls too, at one particle
+    radius (half a spacing) from the wall face. Akinci et al. 2012's wall term alone leaves
+    these rows at 1.74-1.83 times the hydrostatic pressure, 0.26-0.29 spacings from the wall;
+    with the wall pressure of Adami, Hu & Adams 2012 they carry 1.02-1.03 times it at
+    0.48-0.52 spacings (DFSPH, IISPH, WCSPH)."""
+    scene = tank_scene(solver, support_factor=4.0)
+    scene.settings["boundary_handling"]["pressure"] = wall_pressure
+    position, pressure, density, rest, _ = settle(scene)
+    x, y = position[:, 0].astype(np.float64), position[:, 1].astype(np.float64)
+    surface = y.max() + RADIUS
+    exact = RHO0 * GRAVITY * (surface - y)
+    below = y < surface - 4.0 * SPACING
+    rows = {"left": (x < SPACING) & below, "right": (x > WIDTH - SPACING) & below,
+            "floor": y < SPACING}
+    ratio = {k: float(np.mean(pressure[r] / exact[r])) for k, r in rows.items()}
+    gap = {"left": float(np.mean(x[rows["left"]])),
+           "right": float(np.mean(WIDTH - x[rows["right"]])),
+           "floor": float(np.mean(y[rows["floor"]]))}
+    return ratio, {k: v / SPACING for k, v in gap.items()}, (position, pressure, density, rest)
+
+
 def tank_figures(name: str, settle_time: float = 1.5, average_time: float = 0.5) -> dict:
     solver, density_tolerance = SOLVERS[name]
     position, pressure, density, rest, sim = settle(tank_scene(solver, support_factor=4.0),
@@ -119,7 +145,7 @@ def _plot(runs: dict):
 
 
 @case("hydrostatic", "Hydrostatic tank", "hydrostatics: p(y) = rho0 g (H - y)",
-      expected_seconds=150.0, quick_seconds=40.0)
+      expected_seconds=300.0, quick_seconds=40.0)
 def run_case(quick: bool) -> CaseResult:
     runs, figures = {}, []
     for name in SOLVERS:
@@ -134,6 +160,18 @@ def run_case(quick: bool) -> CaseResult:
             Figure(f"{name}: run time", time.perf_counter() - start, unit="s",
                    note=f"{run['steps']} steps"),
         ]
+    for name, (solver, _) in ({} if quick else SOLVERS).items():
+        start = time.perf_counter()
+        ratio, gap, _ = wall_rows(solver, "adami2012")
+        for side in ratio:
+            figures += [
+                Figure(f"{name}, adami2012: {side} wall row p / hydrostatic - 1",
+                       ratio[side] - 1.0, 0.05, "abs<"),
+                Figure(f"{name}, adami2012: {side} wall row distance - 0.5", gap[side] - 0.5,
+                       0.05, "abs<", "spacings")]
+        figures.append(Figure(f"{name}, adami2012: run time", time.perf_counter() - start,
+                              unit="s"))
     return CaseResult(figures, setup=f"tank 0.3 m wide, water 0.5 m deep, r = {RADIUS} m, "
-                      "walls of 3 lattice layers, XSPH 0.05, settled 1.5 s, averaged 0.5 s",
+                      "walls of 3 lattice layers, XSPH 0.05, settled 1.5 s, averaged 0.5 s; "
+                      "again with the adami2012 wall pressure",
                       plots=[("Pressure against height", _plot(runs))])

@@ -182,3 +182,34 @@ def _html(cases: dict, rows, header, out: Path) -> str:
         doc.append("</table>")
     doc.append("</body></html>")
     return "\n".join(doc) + "\n"
+
+
+def readme_table(results_json: str | Path) -> str:
+    """The README's validation summary from a results.json: one line per case with its worst
+    judged figure against its limit (the first failed one, else the one nearest its limit)."""
+    cases = _load(Path(results_json))
+    lines = ["| case | figures passed | worst figure | value | limit | result |",
+             "|---|---|---|---|---|---|"]
+    for entry in cases.values():
+        judged = [f for f in map(_figure, entry["figures"]) if f.judged]
+        if not judged:
+            continue
+        failed = [f for f in judged if not f.passed]
+
+        def closeness(f: Figure) -> float:
+            value = abs(f.value) if f.op == "abs<" else f.value
+            if f.op in (">", ">="):
+                return f.limit / value if value else float("inf")
+            return value / f.limit if f.limit else float("inf")
+
+        worst = failed[0] if failed else max(judged, key=closeness)
+        lines.append(f"| {entry['title']} | {len(judged) - len(failed)} / {len(judged)} | "
+                     f"{worst.name} | {_value(worst)} | {worst.limit_text} | "
+                     f"{_status(worst.passed)} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import sys
+
+    print(readme_table(sys.argv[1] if len(sys.argv) > 1 else "docs/validation/results.json"))

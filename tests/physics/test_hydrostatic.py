@@ -8,17 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from multisph.validation.hydrostatic import RADIUS, interior_pressure_error, settle, tank_scene
-
-SOLVERS = {
-    # tolerance 0.01 %: the per-particle pressure of DFSPH is the accumulated stiffness,
-    # which only converges with the density error
-    "dfsph": ({"solver": "dfsph", "max_density_error": 0.01}, 0.001),
-    "wcsph": ({"solver": "wcsph", "stiffness": 300000.0}, 0.01),
-    # relaxed Jacobi (omega 0.5) without a divergence solve needs ~100 iterations per step at
-    # 0.01 %; with the default cap of 100 the top band was 5.1 % off (measured)
-    "iisph": ({"solver": "iisph", "max_density_error": 0.01, "max_iterations": 500}, 0.001),
-}
+from multisph.validation.hydrostatic import (
+    RADIUS,
+    SOLVERS,
+    interior_pressure_error,
+    settle,
+    tank_scene,
+)
 
 
 @pytest.mark.parametrize("name", sorted(SOLVERS))

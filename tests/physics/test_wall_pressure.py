@@ -16,45 +16,19 @@ import pytest
 from multisph import Scene
 from multisph.scene import SceneError
 from multisph.validation.hydrostatic import (
-    GRAVITY,
     RADIUS,
-    RHO0,
-    WIDTH,
+    SOLVERS,
     interior_pressure_error,
-    settle,
     tank_scene,
+    wall_rows,
 )
 
-SOLVERS = {
-    "dfsph": ({"solver": "dfsph", "max_density_error": 0.01}, 0.001),
-    "wcsph": ({"solver": "wcsph", "stiffness": 300000.0}, 0.01),
-    "iisph": ({"solver": "iisph", "max_density_error": 0.01, "max_iterations": 500}, 0.001),
-}
 SPACING = 2.0 * RADIUS
 
 
-def wall_rows(solver: dict, wall_pressure: str):
-    """Settled tank: the mean of p / rho0 g (H - y) and the mean distance from the wall face
-    (in spacings) of the left, right and floor rows (below the top four layers)."""
-    scene = tank_scene(solver, support_factor=4.0)
-    scene.settings["boundary_handling"]["pressure"] = wall_pressure
-    position, pressure, density, rest, _ = settle(scene)
-    x, y = position[:, 0].astype(np.float64), position[:, 1].astype(np.float64)
-    surface = y.max() + RADIUS
-    exact = RHO0 * GRAVITY * (surface - y)
-    below = y < surface - 4.0 * SPACING
-    rows = {"left": (x < SPACING) & below, "right": (x > WIDTH - SPACING) & below,
-            "floor": y < SPACING}
-    ratio = {k: float(np.mean(pressure[r] / exact[r])) for k, r in rows.items()}
-    gap = {"left": float(np.mean(x[rows["left"]])),
-           "right": float(np.mean(WIDTH - x[rows["right"]])),
-           "floor": float(np.mean(y[rows["floor"]]))}
-    return ratio, {k: v / SPACING for k, v in gap.items()}, (position, pressure, density, rest)
-
-
-@pytest.mark.parametrize("name", sorted(SOLVERS))
-def test_adami_wall_rows_carry_the_hydrostatic_pressure(name):
-    solver, density_tolerance = SOLVERS[name]
+def test_adami_wall_rows_carry_the_hydrostatic_pressure():
+    """DFSPH; ``multisph validate hydrostatic`` checks IISPH and WCSPH with it as well."""
+    solver, density_tolerance = SOLVERS["dfsph"]
     ratio, gap, (position, pressure, density, rest) = wall_rows(solver, "adami2012")
     for side in ratio:
         assert abs(ratio[side] - 1.0) < 0.05, (side, ratio)
