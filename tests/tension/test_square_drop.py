@@ -14,7 +14,7 @@ import pytest
 from multisph.validation.drops import outline_spread, phase_masses, square_drop
 
 SIDE = 0.2
-END = 0.5  # s; the relaxation time mu R / sigma is about 0.1 s here
+END = 0.3  # s; the relaxation time mu R / sigma is about 0.1 s here (spread 0.012 at 0.3 s)
 
 
 @pytest.mark.parametrize("sigma", [5.0, 0.0])
