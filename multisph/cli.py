@@ -16,7 +16,13 @@ import numpy as np
 
 from multisph import __version__
 from multisph.results import ResultsError
-from multisph.runner import RunError, build_simulation, file_stem, run_scene
+from multisph.runner import (
+    RunError,
+    build_simulation,
+    file_stem,
+    lattice_neighbors,
+    run_scene,
+)
 from multisph.scene import Scene, SceneError
 from multisph.simulation import BlowUpError
 
@@ -47,6 +53,13 @@ def _positive(what: str):
     return parse
 
 
+def _path(text: str) -> Path:
+    """An argparse type: a path that is not empty (Path("") would be the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; name a directory or file")
+    return Path(text)
+
+
 _end_time = _positive("time (s)")
 _rate = _positive("number")
 
@@ -59,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
                               description="Run a scene: VTK frames, a .pvd index, checkpoints, "
                                           "log.csv and a picture of the last frame.")
     run.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
-    run.add_argument("--out", metavar="DIR", type=Path,
+    run.add_argument("--out", metavar="DIR", type=_path,
                      help="output directory (default: runs/<scene name>)")
     run.add_argument("--until", metavar="T", type=_end_time,
                      help="simulate until T seconds (default: the scene's end_time)")
@@ -82,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="point field to colour by: material, speed, pressure, density, any "
                              "other field, a vector's magnitude or a component such as velocity_y "
                              "(default: the scene's picture_field)")
-    render.add_argument("--out", metavar="FILE.mp4|DIR", type=Path,
+    render.add_argument("--out", metavar="FILE.mp4|DIR", type=_path,
                         help="the movie file (PNGs go to <stem>_frames/ beside it) or a directory "
                              "for both (default: RUN_DIR/render/<field>/)")
     render.add_argument("--fps", metavar="F", type=_rate,
@@ -106,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="output directory of 'multisph run'")
     export.add_argument("--format", required=True, choices=("ply", "vtkhdf", "csv", "surface"),
                         dest="fmt")
-    export.add_argument("--out", metavar="DIR", type=Path,
+    export.add_argument("--out", metavar="DIR", type=_path,
                         help="output directory (default: RUN_DIR/export)")
     export.add_argument("--every", metavar="N", type=int, default=1,
                         help="export every N-th frame (and the last)")
@@ -118,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "time series of the per-frame statistics and the scene's settings.")
     report.add_argument("run_dir", metavar="RUN_DIR", type=Path,
                         help="output directory of 'multisph run'")
-    report.add_argument("--out", metavar="FILE.html", type=Path,
+    report.add_argument("--out", metavar="FILE.html", type=_path,
                         help="the report file (default: RUN_DIR/report.html)")
     report.add_argument("--field", metavar="NAME",
                         help="point field of the frame pictures (default: the scene's "
@@ -132,16 +145,6 @@ def _bytes(n: float) -> str:
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
         n /= 1024.0
     raise AssertionError
-
-
-def lattice_neighbors(dim: int, support_factor: float) -> float:
-    """Neighbours within the support radius on the fluid lattice (spacing 2 r).
-
-    The support ball holds about its volume over the particle volume: pi (h/2r)^2 in 2D (12.6
-    for h = 4 r) and 4/3 pi (h/2r)^3 in 3D (33.5 for h = 4 r).
-    """
-    ratio = support_factor / 2.0
-    return math.pi * ratio**2 if dim == 2 else 4.0 / 3.0 * math.pi * ratio**3
 
 
 def describe(scene: Scene) -> list[str]:

@@ -49,8 +49,11 @@ from multisph.io import (
 )
 from multisph.io._atomic import atomic_open
 from multisph.io.checkpoint import CHECKPOINT_PATTERN
+from multisph.neighbors import make_grid
 from multisph.scene import Scene, SceneError
+from multisph.scene.scene import MAX_PARTICLES, lattice_count
 from multisph.simulation import BlowUpError, Simulation
+from multisph.state import ParticleState
 
 __all__ = ["BlowUpRunError", "RunError", "RunInterrupted", "RunResult", "build_simulation",
            "file_stem", "run_scene"]
@@ -109,14 +112,257 @@ def unconverged_message(sim: Simulation, info: dict) -> str:
             "this repeats, reduce [time] max_dt or raise max_iterations")
 
 
-def build_simulation(scene: Scene) -> Simulation:
-    """``Simulation(scene)``, with geometry errors (a bad mesh, a short period) as SceneError."""
+def lattice_neighbors(dim: int, support_factor: float) -> float:
+    """Neighbours within the support radius on the fluid lattice (spacing 2 r).
+
+    The support ball holds about its volume over the particle volume: pi (h/2r)^2 in 2D (12.6
+    for h = 4 r) and 4/3 pi (h/2r)^3 in 3D (33.5 for h = 4 r).
+    """
+    ratio = support_factor / 2.0
+    return math.pi * ratio**2 if dim == 2 else 4.0 / 3.0 * math.pi * ratio**3
+
+
+# A run of more steps is no run: at a thousand steps a second it would take three years.
+MAX_STEPS = 100_000_000
+# Candidate pairs one neighbour search may test on a coarsened grid (minutes per step beyond)
+MAX_PAIR_TESTS = 1e10
+
+
+def available_memory() -> float | None:
+    """Bytes of memory the system can give a new process now (None when unknown)."""
     try:
-        return Simulation(scene)
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+@dataclass
+class Estimate:
+    """Particle counts and memory of a scene, from its geometry alone (nothing allocated).
+
+    ``parts`` lists (where, key, value, particles, temporary lattice points) per entry, e.g.
+    ("[[boundaries]] #1", "radius", 0.15, 1413.0, 1413.0)."""
+
+    fluid: float
+    emitted: float
+    boundary: float
+    bytes: float
+    pair_tests: float
+    coarsening: float
+    parts: list[tuple[str, str, Any, float, float]]
+
+
+def _state_bytes_per_particle(scene: Scene) -> float:
+    one = np.zeros((1, scene.dim))
+    state = ParticleState.create(one, one, np.ones(1), np.ones(1), np.zeros(1),
+                                 np.zeros(1, dtype=np.int32), dtype=scene.dtype)
+    return float(state.nbytes())
+
+
+def estimate(scene: Scene, end_time: float | None = None) -> Estimate:
+    """The particles, memory and neighbour-search work ``scene`` needs up to ``end_time``
+    (default: its end time), computed from the geometry before anything is allocated."""
+    from multisph.boundary.shapes import sample_count
+
+    s = scene.settings
+    sim = s["simulation"]
+    dim, d = scene.dim, scene.spacing
+    h = sim["support_factor"] * sim["particle_radius"]
+    end_time = sim["end_time"] if end_time is None else end_time
+    itemsize = np.dtype(scene.dtype).itemsize
+    parts: list[tuple[str, str, Any, float, float]] = []
+    boxes: list[tuple[np.ndarray, np.ndarray]] = []
+    for i, block in enumerate(s["fluid_blocks"], 1):
+        boxes.append((np.asarray(block["min"]), np.asarray(block["max"])))
+        if not block["paint"]:
+            n = lattice_count(block, d)
+            parts.append((f"[[fluid_blocks]] #{i}", "max", block["max"], n, n))
+    fluid = sum(p[3] for p in parts)
+    emitted = walls = 0.0
+    for i, e in enumerate(s["emitters"], 1):
+        row = float(e["width"] * (e["width"] if e["shape"] == "circle" else e["height"]))
+        lateral = [e["width"] + 2.5] if dim == 2 or e["shape"] == "circle" else \
+            [e["width"] + 2.5, e["height"] + 2.5]
+        # the cup: a back face and the sides over two support radii, inside and outside
+        sides = 2.0 * h / d * 2.0 * sum(lateral) if dim == 3 else 2.0 * 2.0 * h / d
+        cup = 2.0 * 1.44 * (math.prod(lateral) + sides) if e["walls"] else 0.0
+        stop = end_time if e["end_time"] is None else min(end_time, e["end_time"])
+        rows = 0.0
+        if stop >= e["start_time"]:
+            rows = math.floor((stop - e["start_time"]) * e["velocity"] / d + 1e-9) + 1.0
+            if e["max_particles"] is not None:
+                rows = min(rows, float(e["max_particles"] // max(row, 1.0)))
+        emitted += rows * row
+        walls += cup
+        reach = np.full(dim, 0.5 * d * (max(lateral) + 2.0) + 2.0 * h)
+        boxes.append((np.asarray(e["position"]) - reach, np.asarray(e["position"]) + reach))
+        parts.append((f"[[emitters]] #{i}", "width", e["width"], rows * row + cup, row + cup))
+    boundary = walls
+    periodic = sim["periodic"]
+    for i, spec in enumerate(s["boundaries"], 1):
+        count, lattice = sample_count(spec, d, periodic)
+        boundary += count
+        key = {"sphere": "radius", "mesh": "file"}.get(spec["type"], "max")
+        parts.append((f"[[boundaries]] #{i}", key, spec[key], count, lattice))
+        if spec["type"] == "sphere":
+            c = np.asarray(spec["center"])
+            boxes.append((c - spec["radius"], c + spec["radius"]))
+        elif spec["type"] == "mesh":
+            from multisph.boundary.shapes import load_mesh
+
+            bounds = load_mesh(spec["file"], spec["scale"] or (1.0,) * 3,
+                               spec["translation"] or (0.0,) * 3).bounds
+            boxes.append((bounds[0], bounds[1]))
+        else:
+            pad = spec["layers"] * d if spec["type"] == "box" else 0.0
+            boxes.append((np.asarray(spec["min"]) - pad, np.asarray(spec["max"]) + pad))
+
+    n_fluid = fluid + emitted
+    per_particle = lattice_neighbors(dim, sim["support_factor"])
+    state = _state_bytes_per_particle(scene) * n_fluid
+    boundary_bytes = boundary * ((2 * dim + 2) * itemsize + (2 * dim + 1) * 8 + 1)
+    pairs = n_fluid * per_particle + boundary * per_particle / 2.0
+    neighbours = pairs * (4 + itemsize * dim) + 2 * 8 * (n_fluid + 1)
+    # the build's temporaries: lattices in float64 (meshgrid, stack, concatenation)
+    largest = max((p[4] for p in parts), default=0.0)
+    temporary = 3.0 * 8.0 * dim * max(largest, fluid)
+
+    if sim["domain_min"] is not None:
+        lower, upper = np.asarray(sim["domain_min"]), np.asarray(sim["domain_max"])
+    else:
+        lower = np.min([b[0] for b in boxes], axis=0) - 2.0 * h
+        upper = np.max([b[1] for b in boxes], axis=0) + 2.0 * h
+    coarsening, cells = 1.0, 1.0
+    if np.isfinite(lower).all() and np.isfinite(upper).all():
+        try:
+            grid = make_grid(lower, upper, h, tuple(periodic))
+        except ValueError:  # a period too short: Simulation says so
+            grid = None
+        if grid is not None:
+            coarsening = float(np.max(1.0 / (grid.inverse_cell_size[:dim] * h)))
+            cells = float(grid.cell_count)
+    grid_bytes = 2.0 * 8.0 * cells
+    # a coarse cell holds at least the particles of a wall crossing it: c^(dim - 1) times
+    # the candidates of a cell of one support radius
+    tests = ((n_fluid + boundary) * per_particle * 3.0**dim * coarsening ** (dim - 1)
+             if coarsening > 1.5 else 0.0)
+    total = state + boundary_bytes + neighbours + temporary + grid_bytes
+    return Estimate(fluid, emitted, boundary, total, tests, coarsening, parts)
+
+
+def _biggest(parts):
+    return max(parts, key=lambda p: p[3])
+
+
+def check_resources(scene: Scene, end_time: float | None = None) -> Estimate:
+    """Refuse (SceneError) a scene whose particles do not fit this machine's memory, or do not
+    fit int32 indices, or whose neighbour search would take minutes per step."""
+    est = estimate(scene, end_time)
+    source = scene.source
+    radius = scene.settings["simulation"]["particle_radius"]
+    where, key, value, count, _ = _biggest(est.parts)
+    fix = (f"make it smaller or raise [simulation] particle_radius = {radius:g}")
+    for what, n in (("fluid", est.fluid + est.emitted), ("boundary", est.boundary)):
+        if not n <= MAX_PARTICLES:
+            raise SceneError(f"{source}: {where} {key} = {value!r}: the scene needs ~{n:.3g} "
+                             f"{what} particles, at most {MAX_PARTICLES} are possible; {fix}")
+    memory = available_memory()
+    if memory is not None and not est.bytes <= memory:
+        raise SceneError(
+            f"{source}: {where} {key} = {value!r}: the scene needs ~{est.fluid + est.emitted:.3g} "
+            f"fluid and ~{est.boundary:.3g} boundary particles (~{count:.3g} from this entry) "
+            f"and ~{_bytes(est.bytes)} of memory, more than the {_bytes(memory)} available; "
+            f"{fix}")
+    if not est.pair_tests <= MAX_PAIR_TESTS:
+        raise SceneError(
+            f"{source}: {where} {key} = {value!r}: the scene spans so many support radii that "
+            f"its neighbour grid has cells {est.coarsening:.3g} support radii wide, and a "
+            f"neighbour search would test ~{est.pair_tests:.3g} particle pairs (at most "
+            f"{MAX_PAIR_TESTS:.3g}); make the scene smaller")
+    return est
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if n < 1024.0 or unit == "TiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.3g} {unit}"
+        n /= 1024.0
+    raise AssertionError
+
+
+def check_time_step(sim: Simulation, end_time: float, until_given: bool = False) -> None:
+    """Refuse (SceneError) a run whose stability limit lies below [time] min_dt, or that would
+    take more than MAX_STEPS steps, naming the setting that causes it."""
+    scene = sim.scene
+    s = scene.settings
+    source = scene.source
+    limits = [(sim.viscosity.time_step_limit(sim), "viscosity"),
+              (sim.solver.time_step_limit(sim), "pressure")]
+    limits += [(model.time_step_limit(sim), "tension") for model in sim.tension]
+    limit, kind = min(limits, key=lambda item: item[0])
+    if not limit > 0.0:
+        limit = 0.0
+    if kind == "pressure":
+        p = s["pressure"]
+        key = next((k for k in ("sound_speed", "stiffness") if p.get(k) is not None),
+                   "exponent")
+        where, value = "[pressure]", p.get(key)
+        what = f"the {p['solver']} sound-speed limit"
+        if key == "exponent" and value == 7.0:
+            light = min(range(len(s["materials"])), key=lambda i: s["materials"][i]["density"])
+            where, key = f"[[materials]] #{light + 1}", "density"
+            value = s["materials"][light]["density"]
+    elif kind == "viscosity":
+        heavy = max(range(len(s["materials"])), key=lambda i: s["materials"][i]["viscosity"])
+        where, key, value = f"[[materials]] #{heavy + 1}", "viscosity", \
+            s["materials"][heavy]["viscosity"]
+        what = "the viscous stability limit"
+    else:
+        tension = max((e["tension"] for e in s["interfaces"]), default=0.0)
+        where, key, value = "[[interfaces]]", "tension", tension
+        what = "the capillary stability limit"
+    t = s["time"]
+    if limit < t["min_dt"] and (t["mode"] == "cfl" or limit < t["dt"]):
+        raise SceneError(f"{source}: {where} {key} = {value!r}: {what} is dt <= {limit:.3g} s, "
+                         f"below [time] min_dt = {t['min_dt']:g} s; the run would take "
+                         "absurdly many steps or blow up")
+    step = min(t["dt"] if t["mode"] == "fixed" else t["max_dt"], limit)
+    steps = end_time / step if step > 0.0 else math.inf
+    if steps > MAX_STEPS:
+        if step == limit and limit < (t["dt"] if t["mode"] == "fixed" else t["max_dt"]):
+            cause = f"{where} {key} = {value!r} ({what}, {limit:.3g} s)"
+        else:
+            cause = (f"[time] dt = {t['dt']!r}" if t["mode"] == "fixed"
+                     else f"[time] max_dt = {t['max_dt']!r}")
+        end = "--until" if until_given else "[simulation] end_time"
+        raise SceneError(f"{source}: {cause}: {end} = {end_time:g} s takes at least "
+                         f"{steps:.3g} steps of {step:.3g} s, more than {MAX_STEPS}")
+
+
+def build_simulation(scene: Scene, end_time: float | None = None,
+                     until_given: bool = False) -> Simulation:
+    """``Simulation(scene)``, with geometry errors (a bad mesh, a short period) as SceneError.
+
+    The scene's particle counts and memory are checked against this machine from its geometry
+    first (:func:`check_resources`), its time step after (:func:`check_time_step`), up to
+    ``end_time`` (default: the scene's)."""
+    end_time = scene.settings["simulation"]["end_time"] if end_time is None else end_time
+    check_resources(scene, end_time)
+    try:
+        sim = Simulation(scene)
     except SceneError:
         raise
     except (ValueError, OSError) as exc:
         raise SceneError(f"{scene.source}: cannot build the simulation: {exc}") from None
+    check_time_step(sim, end_time, until_given)
+    return sim
 
 
 def file_stem(name: str) -> str:
@@ -130,20 +376,47 @@ def _os_reason(exc: OSError) -> str:
 
 
 def _check_writable(out_dir: Path, subdirs: tuple[Path, ...]) -> None:
-    """Create ``out_dir`` (and ``subdirs``) and write and delete a probe file in each."""
+    """Check that ``out_dir`` and ``subdirs`` can be created and written, creating nothing:
+    a probe file in each existing one, and the nearest existing parent of a missing one."""
+    if str(out_dir) == "":
+        raise RunError("the output directory is an empty path; name a directory")
     for directory in (out_dir, *subdirs):
         try:
             if directory.exists() and not directory.is_dir():
                 raise RunError(f"cannot use the output directory {directory}: it exists and is "
                                "not a directory")
-            directory.mkdir(parents=True, exist_ok=True)
-            probe = directory / f".multisph-write-probe-{os.getpid()}"
-            with open(probe, "wb") as fh:
-                fh.write(b"probe")
-            probe.unlink()
+            if directory.is_dir():
+                probe = directory / f".multisph-write-probe-{os.getpid()}"
+                with open(probe, "wb") as fh:
+                    fh.write(b"probe")
+                probe.unlink()
+                continue
+            parent = directory.absolute().parent
+            while not parent.exists():
+                parent = parent.parent
+            if not parent.is_dir():
+                raise RunError(f"cannot use the output directory {directory}: {parent} is not "
+                               "a directory")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise RunError(f"cannot write to the output directory {directory}: {parent} "
+                               "is not writable")
         except OSError as exc:
             raise RunError(f"cannot write to the output directory {directory}: "
                            f"{_os_reason(exc)}") from None
+
+
+def _make_directories(directories: tuple[Path, ...]) -> None:
+    for directory in directories:
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise RunError(f"cannot create the output directory {directory}: "
+                           f"{_os_reason(exc)}") from None
+
+
+# the temporary files of atomic writes (multisph.io._atomic): ".<target name>.<random>.tmp"
+_TEMPORARY = re.compile(r"^\.(frame_\d+\.vtp|checkpoint_\d+\.h5|log\.csv|boundary\.vtp|"
+                        r".+\.pvd|.+\.png)\.[^.]+\.tmp$")
 
 
 def _jsonable(value: Any) -> Any:
@@ -234,6 +507,13 @@ class _Run:
                       "(use --resume to continue it instead)")
         for path in stale:
             path.unlink()
+
+    def remove_temporary_files(self) -> None:
+        """Temporary files of writes that a killed run left behind (never a finished file)."""
+        for directory in (self.out, self.frames_dir, self.checkpoints_dir):
+            for p in directory.iterdir():
+                if _TEMPORARY.match(p.name) and p.is_file():
+                    p.unlink(missing_ok=True)
 
     def start_fresh(self, sim: Simulation) -> None:
         for note in self.scene.warnings():
@@ -365,8 +645,12 @@ class _Run:
         path = self.out / rel
         write_vtp(path, sim.state.position, sim.point_fields())
         self.pvd.add(sim.time, rel)
-        with open(self.log_path, "a", newline="", encoding="utf-8") as fh:
-            csv.writer(fh).writerow(self.log_row(index))
+        try:
+            with open(self.log_path, "a", newline="", encoding="utf-8") as fh:
+                csv.writer(fh).writerow(self.log_row(index))
+        except OSError as exc:  # a full disk fails the write or close, which name no file
+            exc.filename = exc.filename or str(self.log_path)
+            raise
         self.frames_written += 1
         self.frame_index += 1
         self.last_frame = (index, sim.time, path)
@@ -375,6 +659,10 @@ class _Run:
             self.on_frame(path, index, sim.time)
         if on_schedule:
             self.stats = self._empty_stats()
+            # jump close to the next due tick (a step may pass many frame periods), then step
+            # tick by tick as the schedule defines it
+            self.tick = max(self.tick,
+                            math.floor((sim.time + self.tol) * self.fps * (1.0 - 1e-12)) - 1)
             while self.due_time(self.tick) <= sim.time + self.tol:
                 self.tick += 1
 
@@ -505,8 +793,14 @@ def run_scene(scene: Scene, out_dir: Path, until: float | None = None, resume: b
     if not math.isfinite(end_time) or end_time <= 0.0:
         raise RunError(f"the end time must be a finite number greater than 0, got {end_time!r}")
     run = _Run(scene, out_dir, end_time, progress, on_frame)
+    check_resources(scene, end_time)
     _check_writable(out_dir, (run.frames_dir, run.checkpoints_dir))
-    sim = run.sim = build_simulation(scene)
+    if resume and latest_checkpoint(run.checkpoints_dir) is None:
+        raise RunError(f"cannot resume: no valid checkpoint in {run.checkpoints_dir}; "
+                       "run without --resume to start from the beginning")
+    sim = run.sim = build_simulation(scene, end_time, until_given=until is not None)
+    _make_directories((out_dir, run.frames_dir, run.checkpoints_dir))
+    run.remove_temporary_files()
 
     bar = None
     steps = 0

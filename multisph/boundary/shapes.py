@@ -123,15 +123,37 @@ def mesh_surface(file, spacing, layers=1, periodic=None, scale=(1.0, 1.0, 1.0),
     """
     import trimesh
 
-    mesh = trimesh.load(Path(file), force="mesh")
-    mesh.apply_scale(np.asarray(scale, float))
-    mesh.apply_translation(np.asarray(translation, float))
+    mesh = load_mesh(file, scale, translation)
     count = int(math.ceil(15.0 * mesh.area / spacing**2))
     candidates, faces = trimesh.sample.sample_surface(mesh, count, seed=0)
     keep = _sequential_thinning(np.asarray(candidates, dtype=np.float64), 0.6 * spacing)
     points, faces = candidates[keep], faces[keep]
     points = np.asarray(points, dtype=float)
     return points, np.asarray(mesh.face_normals[faces], dtype=float), np.zeros(len(points))
+
+
+def load_mesh(file, scale=(1.0, 1.0, 1.0), translation=(0.0, 0.0, 0.0)):
+    """The triangle mesh in ``file``, scaled then translated; ValueError (one line) when the
+    file holds no usable surface."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(Path(file), force="mesh")
+    except Exception as exc:  # trimesh's loaders raise anything from junk bytes
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise ValueError(f"cannot read the file as a triangle mesh ({reason[:200]})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise ValueError("the file holds no triangles")
+    with np.errstate(all="ignore"):
+        mesh.apply_scale(np.asarray(scale, float))
+        mesh.apply_translation(np.asarray(translation, float))
+        area = float(mesh.area)
+    if not (np.isfinite(mesh.vertices).all() and math.isfinite(area)):
+        raise ValueError("the mesh has vertices that are not finite numbers (after scale and "
+                         "translation)")
+    if area <= 0.0:
+        raise ValueError("the mesh has no surface area")
+    return mesh
 
 
 # SPlisHSPlasH's emitter boundary meshes (resources/emitter_boundary/EmitterBox.obj and
@@ -248,6 +270,43 @@ def _sequential_thinning(points, radius):
             link[i] = head[key]
             head[key] = i
     return np.flatnonzero(keep)
+
+
+def _count(lower, upper, spacing) -> float:
+    """The number of cells :func:`_cells` makes, as a float (inf for absurd extents)."""
+    with np.errstate(all="ignore"):
+        cells = float(np.rint((upper - lower) / spacing))
+    return max(1.0, cells) if math.isfinite(cells) else math.inf
+
+
+def sample_count(spec: dict, spacing: float, periodic) -> tuple[float, float]:
+    """What :func:`sample_boundary` would make of ``spec``, without making it: (particles,
+    points of the largest temporary lattice), as floats. Meshes: the expected count of the
+    random sequential sampling (about 2 per spacing^2 of area, 15 candidates)."""
+    kind = spec["type"]
+    layers = int(spec.get("layers", 1))
+    if kind in ("box", "box_obstacle"):
+        n = [_count(a, b, spacing) for a, b in zip(spec["min"], spec["max"], strict=True)]
+        if kind == "box":
+            outer = [c if periodic[k] else c + 2 * layers for k, c in enumerate(n)]
+            shell = math.prod(outer) - math.prod(n)
+            return shell, shell
+        core = math.prod(max(0.0, c - 2 * layers) for c in n)
+        return math.prod(n) - core, math.prod(n)
+    if kind == "sphere":
+        radius, dim = spec["radius"], len(spec["center"])
+        total = 0.0
+        for layer in range(layers):
+            r = radius - (layer + 0.5) * spacing
+            if r <= 0.0:
+                break
+            total += (max(3.0, 2.0 * math.pi * r / spacing) if dim == 2
+                      else max(4.0, 4.0 * math.pi * r * r / spacing**2))
+        return max(total, 1.0), max(total, 1.0)
+    mesh = load_mesh(spec["file"], spec.get("scale") or (1.0, 1.0, 1.0),
+                     spec.get("translation") or (0.0, 0.0, 0.0))
+    area = float(mesh.area) / spacing**2
+    return 2.0 * area, 15.0 * area
 
 
 SHAPES = {

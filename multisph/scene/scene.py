@@ -23,6 +23,12 @@ class SceneError(ValueError):
     """A scene that cannot be run; the message says where and why."""
 
 
+# particle indices are int32 (neighbour lists, sort orders)
+MAX_PARTICLES = 2**31 - 1
+MAX_EMITTER_ROW = 10_000_000
+MAX_MESH_BYTES = 1 << 30
+
+
 # Each key: (kind, default, constraint). kind in: int, float, bool, str, vector, bools, choice.
 _REQUIRED = object()
 
@@ -43,9 +49,11 @@ SIMULATION_KEYS = {
 TIME_KEYS = {
     "mode": ("choice", "cfl", ("cfl", "fixed")),
     "cfl_factor": ("float", 1.0, "positive"),
-    "min_dt": ("float", 1e-6, "positive"),
-    "max_dt": ("float", 0.005, "positive"),
-    "dt": ("float", None, "positive"),
+    # below 1e-12 s, dt^2 in the pressure solves loses its precision (and underflows far
+    # below); a run of steps longer than 1000 s is no SPH run
+    "min_dt": ("float", 1e-6, (1e-12, 1e3)),
+    "max_dt": ("float", 0.005, (1e-12, 1e3)),
+    "dt": ("float", None, (1e-12, 1e3)),
 }
 PRESSURE_COMMON = {
     "solver": ("choice", "dfsph", ("dfsph", "iisph", "wcsph")),
@@ -71,7 +79,9 @@ PRESSURE_KEYS = {
     "wcsph": {
         "stiffness": ("float", None, "positive"),  # default 50000 Pa unless sound_speed is set
         "sound_speed": ("float", None, "positive"),
-        "exponent": ("float", 7.0, "positive"),
+        # Tait's gamma: 7 for water (Becker & Teschner 2007), 1 for a linear law; beyond 20
+        # (rho / rho0)^gamma overflows at the compressions a start can have
+        "exponent": ("float", 7.0, (1.0, 20.0)),
         "background_pressure": ("float", 0.0, "non-negative"),
     },
 }
@@ -101,7 +111,9 @@ MULTIPHASE_KEYS = {
     "interface_pressure": ("choice", "solenthaler2008", ("solenthaler2008", "hu_adams2006")),
 }
 OUTPUT_KEYS = {
-    "fps": ("float", 25.0, "positive"),
+    # one frame per 1000 s up to a million per second: the frame schedule's tolerance is
+    # 1e-9 frame periods, and a frame is written at most once per step
+    "fps": ("float", 25.0, (1e-3, 1e6)),
     "checkpoint_every": ("int", 1, (1, 1_000_000)),
     "keep_checkpoints": ("int", 2, (1, 1_000_000)),
     "picture": ("bool", True, None),
@@ -109,7 +121,9 @@ OUTPUT_KEYS = {
 }
 MATERIAL_KEYS = {
     "name": ("str", _REQUIRED, None),
-    "density": ("float", _REQUIRED, "positive"),
+    # kg/m^3, from light gases to beyond osmium (22 590); the sound speed, hence the time step,
+    # scales with the density ratio of the phases
+    "density": ("float", _REQUIRED, (1e-3, 1e6)),
     "viscosity": ("float", 0.0, "non-negative"),
     # tension against empty space, used by [surface_tension] method: for akinci2013 this is
     # the paper's gamma (not calibrated in N/m; its effect depends on the resolution)
@@ -187,8 +201,28 @@ SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "shifting",
             "fluid_blocks", "emitters", "boundaries", "output")
 
 
+# Scene files are a few KiB; the cap keeps a wrong path (a disk image, /dev/zero) from being
+# read into memory.
+MAX_SCENE_BYTES = 10 * 1024 * 1024
+# Names appear in titles, legends and status lines: a long one makes matplotlib lay out a
+# title for minutes.
+MAX_NAME_LENGTH = 200
+MAX_STRING_LENGTH = 4096  # a mesh path
+# triangle-mesh formats trimesh reads (not its point clouds, 2D drawings or archives)
+MESH_FORMATS = ("glb", "gltf", "obj", "off", "ply", "stl")
+# Positions farther out than this many particle spacings times 1 / (machine epsilon of the
+# precision) cannot resolve a spacing to 1 %.
+_RESOLUTION = 0.01
+
+
 def _fmt(value) -> str:
-    return repr(value)
+    text = repr(value)
+    # a refusal is one line of reasonable length, whatever the value
+    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
+
+
+def _has_control(text: str) -> bool:
+    return any(ord(c) < 32 or ord(c) == 127 for c in text)
 
 
 class _Validator:
@@ -218,7 +252,8 @@ class _Validator:
 
     def value(self, where, key, value, kind, constraint):
         if kind == "choice":
-            if value not in constraint or isinstance(value, bool):
+            # type as well as value: 2.0 == 2, but a dimension of 2.0 is no dimension
+            if not any(type(value) is type(c) and value == c for c in constraint):
                 allowed = ", ".join(_fmt(c) for c in constraint)
                 self.fail(where, key, value, f"allowed values are {allowed}")
             return value
@@ -229,6 +264,12 @@ class _Validator:
         if kind == "str":
             if not isinstance(value, str) or not value:
                 self.fail(where, key, value, "must be a non-empty string")
+            limit = MAX_STRING_LENGTH if key == "file" else MAX_NAME_LENGTH
+            if len(value) > limit:
+                self.fail(where, key, value, f"must be at most {limit} characters long")
+            if _has_control(value):
+                self.fail(where, key, value,
+                          "must not contain control characters (newlines, tabs, NUL)")
             return value
         if kind in ("int", "float"):
             ok = isinstance(value, int) if kind == "int" else isinstance(value, int | float)
@@ -259,7 +300,8 @@ class _Validator:
             return [float(v) for v in value]
         if kind == "names":
             if (not isinstance(value, list) or len(value) != constraint
-                    or not all(isinstance(v, str) and v for v in value)):
+                    or not all(isinstance(v, str) and v and len(v) <= MAX_NAME_LENGTH
+                               for v in value)):
                 self.fail(where, key, value, f"must be a list of {constraint} material names")
             return list(value)
         if kind == "color":
@@ -288,9 +330,22 @@ class Scene:
     def from_toml(cls, path: str | Path) -> Scene:
         path = Path(path)
         try:
-            text = path.read_text(encoding="utf-8")
+            with open(path, "rb") as fh:
+                raw = fh.read(MAX_SCENE_BYTES + 1)
         except OSError as exc:
-            raise SceneError(f"{path}: cannot read the scene file ({exc.strerror})") from None
+            raise SceneError(f"{path}: cannot read the scene file "
+                             f"({exc.strerror or exc})") from None
+        if len(raw) > MAX_SCENE_BYTES:
+            raise SceneError(f"{path}: the scene file is larger than {MAX_SCENE_BYTES >> 20} MiB; "
+                             "a scene is a short TOML text file")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = raw.count(b"\n", 0, exc.start) + 1
+            column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+            raise SceneError(f"{path}: line {line}, column {column}: byte "
+                             f"0x{raw[exc.start]:02x} is not UTF-8 text; save the scene file "
+                             "as UTF-8") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -332,7 +387,26 @@ class Scene:
     def warnings(self) -> list[str]:
         """Everything a run should warn about before it starts: :meth:`lattice_warnings` and
         :meth:`unused_warnings`."""
-        return self.lattice_warnings() + self.unused_warnings()
+        return self.lattice_warnings() + self.unused_warnings() + self.container_warnings()
+
+    def container_warnings(self) -> list[str]:
+        """Fluid blocks not inside any box container of the scene: their particles start
+        outside the walls and fall away (or through them). Scenes without a box container,
+        or with a mesh (whose inside is not checked), get none."""
+        kinds = {b["type"] for b in self.settings["boundaries"]}
+        if "box" not in kinds or "mesh" in kinds:
+            return []
+        boxes = [(np.asarray(b["min"]), np.asarray(b["max"]))
+                 for b in self.settings["boundaries"] if b["type"] == "box"]
+        tol = 1e-9 * max(1.0, *(float(np.max(np.abs(x))) for box in boxes for x in box))
+        notes = []
+        for i, block in enumerate(self.settings["fluid_blocks"], 1):
+            lo, hi = np.asarray(block["min"]), np.asarray(block["max"])
+            if not any((lo >= a - tol).all() and (hi <= b + tol).all() for a, b in boxes):
+                notes.append(f"{self.source}: [[fluid_blocks]] #{i} (min = {block['min']}, max "
+                             f"= {block['max']}) is not inside any [[boundaries]] box "
+                             "container: its particles outside the walls leave the tank")
+        return notes
 
     def unused_warnings(self) -> list[str]:
         """Material coefficients that no method of the scene reads: a tension or adhesion
@@ -393,6 +467,16 @@ class Scene:
         return int(build_fluid(self)["position"].shape[0])
 
 
+def lattice_count(block: dict, spacing: float) -> float:
+    """Lattice sites of a block's bounding box, as a float: no int64 overflow for absurd
+    radii or extents (inf when they overflow)."""
+    extent = np.asarray(block["max"]) - np.asarray(block["min"])
+    with np.errstate(over="ignore", invalid="ignore"):
+        counts = np.floor(extent / spacing + 1e-6)
+        total = float(np.prod(counts))
+    return total if math.isfinite(total) else math.inf
+
+
 def block_counts(block: dict, spacing: float) -> np.ndarray:
     extent = np.asarray(block["max"]) - np.asarray(block["min"])
     return np.floor(extent / spacing + 1e-6).astype(np.int64)
@@ -442,6 +526,11 @@ def build_fluid(scene: Scene) -> dict[str, np.ndarray]:
         x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
         if block["shape"] != "box" or block["lower_face_wave"] is not None:
             x = x[block_region(block, x)]
+        if x.shape[0] == 0:
+            number = s["fluid_blocks"].index(block) + 1
+            raise SceneError(f"{scene.source}: [[fluid_blocks]] #{number} shape = "
+                             f"{block['shape']!r}: the block's region holds no lattice site at "
+                             f"the spacing {d:g} m; make it larger or leave it out")
         if block["jitter"] > 0.0:
             rng = np.random.default_rng(block["seed"])
             x = x + rng.uniform(-block["jitter"], block["jitter"], x.shape) * d
@@ -497,8 +586,26 @@ def validate(data: dict, source: str) -> dict:
     out: dict[str, Any] = {"name": data.get("name", Path(source).stem)}
     if not isinstance(out["name"], str):
         v.fail("", "name", out["name"], "must be a string")
+    if len(out["name"]) > MAX_NAME_LENGTH:
+        v.fail("", "name", out["name"], f"must be at most {MAX_NAME_LENGTH} characters long")
+    if _has_control(out["name"]):
+        v.fail("", "name", out["name"],
+               "must not contain control characters (newlines, tabs, NUL)")
     sim = out["simulation"] = v.section("[simulation]", sim_table, SIMULATION_KEYS)
     dim = v.dim = sim["dimension"]
+    spacing = 2.0 * sim["particle_radius"]
+    eps = float(np.finfo(np.float32 if sim["precision"] == "float32" else np.float64).eps)
+    reach = _RESOLUTION * spacing / eps
+
+    def coordinates(where, key, vector, radius=0.0):
+        if vector is not None and max(abs(x) for x in vector) + radius > reach:
+            v.fail(where, key, vector, f"coordinates must lie within +-{reach:.3g} m: farther "
+                   f"out, {sim['precision']} positions cannot resolve the particle spacing "
+                   f"({spacing:g} m)")
+
+    # the blocks' and domain's positions are checked after the particle count: a radius too
+    # small for any resolution is refused for its particle count first
+    positions = [("[simulation]", key, sim[key]) for key in ("domain_min", "domain_max")]
     if sim["gravity"] is None:
         sim["gravity"] = [0.0, -9.81] if dim == 2 else [0.0, -9.81, 0.0]
     if sim["periodic"] is None:
@@ -581,21 +688,36 @@ def validate(data: dict, source: str) -> dict:
         out["interfaces"].append(spec)
 
     out["fluid_blocks"] = []
-    for i, b in enumerate(data.get("fluid_blocks", [])):
+    for i, b in enumerate(_array_of_tables(data, "fluid_blocks", source)):
         where = f"[[fluid_blocks]] #{i + 1}"
         block = v.section(where, b, BLOCK_KEYS)
         if block["material"] not in names:
             v.fail(where, "material", block["material"],
                    "allowed values are " + ", ".join(repr(n) for n in names))
+        positions += [(where, key, block[key]) for key in ("min", "max")]
         for k in range(dim):
             if block["max"][k] <= block["min"][k]:
                 v.fail(where, "max", block["max"], f"must exceed min {block['min']} on every axis")
         out["fluid_blocks"].append(block)
-    if sum(int(np.prod(block_counts(b, 2.0 * sim["particle_radius"])))
-           for b in out["fluid_blocks"] if not b["paint"]) == 0:
+    lattices = [(i, lattice_count(b, spacing)) for i, b in enumerate(out["fluid_blocks"], 1)
+                if not b["paint"]]
+    if sum(n for _, n in lattices) > MAX_PARTICLES:
+        i, n = max(lattices, key=lambda item: item[1])
+        v.fail("[simulation]", "particle_radius", sim["particle_radius"],
+               f"too many fluid particles: [[fluid_blocks]] #{i} alone holds ~{n:.3g} at the "
+               f"spacing {spacing:g} m (at most {MAX_PARTICLES} in all)")
+    if sum(n for _, n in lattices) == 0:
         raise SceneError(f"{source}: the scene has no fluid particles: add a [[fluid_blocks]] "
                          "entry at least one particle spacing "
                          f"({2.0 * sim['particle_radius']}) wide on every axis")
+    for position in positions:
+        coordinates(*position)
+    for i, n in lattices:
+        if n == 0:
+            block = out["fluid_blocks"][i - 1]
+            v.fail(f"[[fluid_blocks]] #{i}", "max", block["max"],
+                   f"the block holds no particle: with min = {block['min']} it must be at "
+                   f"least one particle spacing ({spacing:g} m) wide on every axis")
 
     out["emitters"] = []
     for i, e in enumerate(_array_of_tables(data, "emitters", source)):
@@ -606,8 +728,19 @@ def validate(data: dict, source: str) -> dict:
                    "allowed values are " + ", ".join(repr(n) for n in names))
         if spec["direction"] is None:
             spec["direction"] = [1.0] + [0.0] * (dim - 1)
-        if math.hypot(*spec["direction"]) == 0.0:
-            v.fail(where, "direction", spec["direction"], "must not be the zero vector")
+        if not 0.0 < math.hypot(*spec["direction"]) < math.inf:
+            v.fail(where, "direction", spec["direction"],
+                   "must be a nonzero vector of finite length")
+        for key in ("position", "reuse_box_min", "reuse_box_max"):
+            coordinates(where, key, spec[key])
+        row = spec["width"] * (spec["width"] if spec["shape"] == "circle" else spec["height"])
+        if row > MAX_EMITTER_ROW:
+            v.fail(where, "width", spec["width"], f"a row of width x height = {row} particles; "
+                   f"at most {MAX_EMITTER_ROW}")
+        if spacing / spec["velocity"] < time["min_dt"]:
+            v.fail(where, "velocity", spec["velocity"],
+                   f"emits a row every {spacing / spec['velocity']:.3g} s, more often than "
+                   f"[time] min_dt = {time['min_dt']:g} s allows steps")
         if dim == 2 and spec["height"] != 1:
             v.fail(where, "height", spec["height"], "a 2D emitter is a line: height must be 1")
         if spec["shape"] == "circle" and spec["height"] != 1:
@@ -626,7 +759,7 @@ def validate(data: dict, source: str) -> dict:
         out["emitters"].append(spec)
 
     out["boundaries"] = []
-    for i, b in enumerate(data.get("boundaries", [])):
+    for i, b in enumerate(_array_of_tables(data, "boundaries", source)):
         where = f"[[boundaries]] #{i + 1}"
         if not isinstance(b, dict):
             raise SceneError(f"{source}: {where} must be a table")
@@ -645,8 +778,24 @@ def validate(data: dict, source: str) -> dict:
                 path = Path(source).parent / path
             if not path.is_file():
                 v.fail(where, "file", spec["file"], f"no such mesh file ({path})")
+            suffix = path.suffix.lower().lstrip(".")
+            if suffix not in MESH_FORMATS:
+                v.fail(where, "file", spec["file"], "unknown mesh format; allowed file "
+                       "extensions are " + ", ".join("." + f for f in MESH_FORMATS))
+            if path.stat().st_size > MAX_MESH_BYTES:
+                v.fail(where, "file", spec["file"],
+                       f"the mesh file is larger than {MAX_MESH_BYTES >> 20} MiB")
+            from multisph.boundary.shapes import load_mesh
+
+            try:
+                mesh = load_mesh(path, spec["scale"] or (1.0, 1.0, 1.0),
+                                 spec["translation"] or (0.0, 0.0, 0.0))
+            except ValueError as exc:
+                v.fail(where, "file", spec["file"], str(exc))
+            coordinates(where, "translation", [float(x) for x in mesh.bounds.ravel()])
             spec["file"] = str(path)
-        spacing = 2.0 * sim["particle_radius"]
+        for key in ("min", "max", "center"):
+            coordinates(where, key, spec.get(key), spec.get("radius", 0.0))
         thick_box = kind in ("box", "box_obstacle") and spec["layers"] >= 2
         off_lattice = [k for k in range(dim) if thick_box and not _whole_spacings(
             spec["max"][k] - spec["min"][k], spacing)]
