@@ -128,6 +128,11 @@ MAX_STEPS = 100_000_000
 MAX_PAIR_TESTS = 1e10
 
 
+# A cap on the memory a scene may ask for, below the machine's available memory (the scene
+# fuzzer sets it so that a scene the estimate lets through cannot take the machine down)
+MEMORY_LIMIT: float | None = None
+
+
 def available_memory() -> float | None:
     """Bytes of memory the system can give a new process now (None when unknown)."""
     try:
@@ -274,6 +279,8 @@ def check_resources(scene: Scene, end_time: float | None = None) -> Estimate:
             raise SceneError(f"{source}: {where} {key} = {value!r}: the scene needs ~{n:.3g} "
                              f"{what} particles, at most {MAX_PARTICLES} are possible; {fix}")
     memory = available_memory()
+    if MEMORY_LIMIT is not None:
+        memory = MEMORY_LIMIT if memory is None else min(memory, MEMORY_LIMIT)
     if memory is not None and not est.bytes <= memory:
         raise SceneError(
             f"{source}: {where} {key} = {value!r}: the scene needs ~{est.fluid + est.emitted:.3g} "

@@ -349,7 +349,9 @@ class Scene:
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise SceneError(f"{path}: not valid TOML: {exc}") from None
+            where = f"(at the end of the file, line {text.count(chr(10)) + 1})"
+            raise SceneError(f"{path}: not valid TOML: "
+                             f"{str(exc).replace('(at end of document)', where)}") from None
         return cls.from_dict(data, source=str(path), base_dir=path.parent)
 
     @classmethod
