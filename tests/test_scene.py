@@ -142,3 +142,116 @@ def test_coefficients_without_their_method_are_warned_about():
     assert Scene.from_dict(MULTIPHASE_BASE).unused_warnings() == []
     for path in EXAMPLES:
         assert Scene.from_toml(path).unused_warnings() == [], path
+
+
+def _base(**changes):
+    data = {"simulation": {"dimension": 2, "particle_radius": 0.02},
+            "materials": [{"name": "water", "density": 1000.0}],
+            "fluid_blocks": [{"material": "water", "min": [0, 0], "max": [0.4, 0.2]}],
+            "boundaries": [{"type": "box", "min": [0, 0], "max": [0.4, 0.4]}]}
+    data.update(changes)
+    return data
+
+
+@pytest.mark.parametrize(("content", "expected"), [
+    ("# caf\xe9\nname = 'x'\n".encode("latin-1"), "line 1, column 6: byte 0xe9 is not UTF-8"),
+    ("name = 'x'\n# \xe9\n".encode("latin-1"), "line 2, column 3: byte 0xe9"),
+    ("name = 'x'\n".encode("utf-16"), "line 1, column 1: byte 0xff is not UTF-8"),
+    (bytes(range(128, 256)), "line 1, column 1: byte 0x80"),
+    (b"[simulation\n", "not valid TOML"),
+    (b"[simulation]\nx = ", "not valid TOML: Invalid value (at the end of the file, line 2)"),
+])
+def test_unreadable_scene_files_name_the_file_and_line(tmp_path, content, expected):
+    path = tmp_path / "scene.toml"
+    path.write_bytes(content)
+    with pytest.raises(SceneError) as error:
+        Scene.from_toml(path)
+    assert str(error.value).startswith(f"{path}: ") and expected in str(error.value), error.value
+
+
+def test_scene_files_above_the_size_cap_are_refused(tmp_path):
+    path = tmp_path / "big.toml"
+    path.write_bytes(b"#" * (10 * 1024 * 1024 + 1))
+    with pytest.raises(SceneError, match="larger than 10 MiB"):
+        Scene.from_toml(path)
+    with pytest.raises(SceneError, match="larger than 10 MiB"):
+        Scene.from_toml("/dev/zero")
+
+
+@pytest.mark.parametrize(("data", "expected"), [
+    (_base(simulation={"dimension": 2.0, "particle_radius": 0.02}),
+     "[simulation] dimension = 2.0: allowed values are 2, 3"),
+    (_base(fluid_blocks=5), "[[fluid_blocks]] must be an array of tables"),
+    (_base(boundaries=5), "[[boundaries]] must be an array of tables"),
+    (_base(time={"mode": "fixed", "dt": 1e-300}), "[time] dt = 1e-300: must lie in [1e-12"),
+    (_base(output={"fps": 1e300}), "[output] fps = 1e+300: must lie in [0.001, 1000000.0]"),
+    (_base(pressure={"solver": "wcsph", "exponent": 1e300}),
+     "[pressure] exponent = 1e+300: must lie in [1.0, 20.0]"),
+    (_base(materials=[{"name": "water", "density": 2e9}]),
+     "[[materials]] #1 density = 2000000000.0: must lie in [0.001, 1000000.0]"),
+    (_base(name="x" * 1_000_000), "(1000002 characters): must be at most 200 characters"),
+    (_base(simulation={"dimension": 2, "particle_radius": 0.02, "gravity": [0, 1e300]}),
+     "[simulation] gravity = [0.0, 1e+300]: must be at most 10000.0 m/s^2 long"),
+    (_base(fluid_blocks=[{"material": "water", "min": [0, 0], "max": [0.4, 0.2],
+                          "velocity": [1e300, 0]}]),
+     "[[fluid_blocks]] #1 velocity = [1e+300, 0.0]: must be at most 10000.0 m/s long"),
+    (_base(name="two\nlines"), "name = 'two\\nlines': must not contain control characters"),
+    (_base(materials=[{"name": "wa\x00ter", "density": 1000.0}]),
+     "[[materials]] #1 name = 'wa\\x00ter': must not contain control characters"),
+    (_base(simulation={"dimension": 2, "particle_radius": 1e-30}),
+     "[simulation] particle_radius = 1e-30: too many fluid particles: [[fluid_blocks]] #1"),
+    (_base(fluid_blocks=[{"material": "water", "min": [-1e308, 0], "max": [1e308, 0.2]}]),
+     "particle_radius = 0.02: too many fluid particles"),
+    (_base(fluid_blocks=[{"material": "water", "min": [1e20, 0], "max": [1e20 + 1e6, 0.2]}]),
+     "[[fluid_blocks]] #1 min = [1e+20, 0.0]: coordinates must lie within"),
+    (_base(fluid_blocks=[{"material": "water", "min": [0, 0], "max": [0.4, 0.2]},
+                         {"material": "water", "min": [0, 0.2], "max": [0.4, 0.21]}]),
+     "[[fluid_blocks]] #2 max = [0.4, 0.21]: the block holds no particle"),
+    (_base(emitters=[{"material": "water", "position": [0.1, 0.3], "velocity": 1e300,
+                      "width": 3}]),
+     "[[emitters]] #1 velocity = 1e+300: must lie in [1e-06, 10000.0]"),
+    (_base(time={"min_dt": 1e-3, "max_dt": 5e-3},
+           emitters=[{"material": "water", "position": [0.1, 0.3], "velocity": 100.0,
+                      "width": 3}]),
+     "[[emitters]] #1 velocity = 100.0: emits a row every 0.0004 s, more often than [time] "
+     "min_dt = 0.001 s"),
+    (_base(emitters=[{"material": "water", "position": [0.1, 0.3], "velocity": 1.0,
+                      "width": 3, "direction": [1e308, 1e308]}]),
+     "[[emitters]] #1 direction = [1e+308, 1e+308]: must be a nonzero vector of finite length"),
+])
+def test_absurd_settings_are_refused_with_their_key(data, expected):
+    with pytest.raises(SceneError) as error:
+        Scene.from_dict(data, source="bad.toml")
+    assert str(error.value).startswith("bad.toml: ") and expected in str(error.value), error.value
+    assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize(("name", "content", "expected"), [
+    ("junk.stl", bytes(range(256)) * 3, "the file holds no triangles"),
+    ("short.stl", b"\x00" * 80 + b"\xff\xff\xff\x7f", "the file holds no triangles"),
+    ("empty.obj", b"", "the file holds no triangles"),
+    ("tank.xyz", b"1 2 3\n", "unknown mesh format; allowed file extensions are .glb"),
+    ("huge.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "not finite"),
+], ids=["junk", "truncated", "empty", "extension", "huge"])
+def test_bad_mesh_files_are_refused_with_the_file_key(tmp_path, name, content, expected):
+    (tmp_path / name).write_bytes(content)
+    data = _base(simulation={"dimension": 3, "particle_radius": 0.02},
+                 fluid_blocks=[{"material": "water", "min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}],
+                 boundaries=[{"type": "mesh", "file": name}])
+    if name == "huge.obj":
+        data["boundaries"][0]["scale"] = [1e300, 1e300, 1e300]
+    with pytest.raises(SceneError) as error:
+        Scene.from_dict(data, source=str(tmp_path / "scene.toml"))
+    message = str(error.value)
+    assert f"[[boundaries]] #1 file = '{name}': " in message and expected in message, message
+    assert "\n" not in message
+
+
+def test_blocks_outside_the_container_are_warned_about():
+    data = _base(fluid_blocks=[{"material": "water", "min": [0, 0], "max": [0.4, 0.2]},
+                               {"material": "water", "min": [0.3, 0.3], "max": [0.6, 0.4]}])
+    notes = Scene.from_dict(data, source="tank.toml").container_warnings()
+    assert len(notes) == 1 and notes[0].startswith("tank.toml: [[fluid_blocks]] #2 (min ="), notes
+    assert Scene.from_dict(_base()).container_warnings() == []
+    for path in EXAMPLES:
+        assert Scene.from_toml(path).container_warnings() == [], path

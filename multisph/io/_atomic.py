@@ -46,9 +46,12 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         _fsync_path(tmp)
         os.chmod(tmp, _umask_mode())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(exc, OSError) and not exc.filename:
+            # a full disk fails a write, flush or fsync, which name no file
+            exc.filename = str(target)
         raise
 
 

@@ -26,6 +26,8 @@ class SceneError(ValueError):
 # particle indices are int32 (neighbour lists, sort orders)
 MAX_PARTICLES = 2**31 - 1
 MAX_EMITTER_ROW = 10_000_000
+MAX_SPEED = 1e4  # m/s
+MAX_ACCELERATION = 1e4  # m/s^2
 MAX_MESH_BYTES = 1 << 30
 
 
@@ -174,7 +176,7 @@ EMITTER_KEYS = {
     "material": ("str", _REQUIRED, None),
     "position": ("vector", _REQUIRED, None),  # centre of the emitting rectangle (3D) or line
     "direction": ("vector", None, None),  # default +x; the rows move along it
-    "velocity": ("float", _REQUIRED, "positive"),  # speed of the emitted particles, m/s
+    "velocity": ("float", _REQUIRED, (1e-6, 1e4)),  # speed of the emitted particles, m/s
     "width": ("int", _REQUIRED, (1, 100_000)),  # particles across
     "height": ("int", 1, (1, 100_000)),  # particles across the second axis (3D)
     "start_time": ("float", 0.0, "non-negative"),
@@ -472,8 +474,8 @@ class Scene:
 def lattice_count(block: dict, spacing: float) -> float:
     """Lattice sites of a block's bounding box, as a float: no int64 overflow for absurd
     radii or extents (inf when they overflow)."""
-    extent = np.asarray(block["max"]) - np.asarray(block["min"])
     with np.errstate(over="ignore", invalid="ignore"):
+        extent = np.asarray(block["max"]) - np.asarray(block["min"])
         counts = np.floor(extent / spacing + 1e-6)
         total = float(np.prod(counts))
     return total if math.isfinite(total) else math.inf
@@ -610,6 +612,11 @@ def validate(data: dict, source: str) -> dict:
     positions = [("[simulation]", key, sim[key]) for key in ("domain_min", "domain_max")]
     if sim["gravity"] is None:
         sim["gravity"] = [0.0, -9.81] if dim == 2 else [0.0, -9.81, 0.0]
+    # a thousand g, and speeds of sound in solids: beyond, the CFL step falls to min_dt at once
+    # and norms of the state overflow
+    if math.hypot(*sim["gravity"]) > MAX_ACCELERATION:
+        v.fail("[simulation]", "gravity", sim["gravity"],
+               f"must be at most {MAX_ACCELERATION} m/s^2 long")
     if sim["periodic"] is None:
         sim["periodic"] = [False] * dim
     if (sim["domain_min"] is None) != (sim["domain_max"] is None):
@@ -697,6 +704,12 @@ def validate(data: dict, source: str) -> dict:
             v.fail(where, "material", block["material"],
                    "allowed values are " + ", ".join(repr(n) for n in names))
         positions += [(where, key, block[key]) for key in ("min", "max")]
+        speed = (math.hypot(*block["velocity"]) if block["velocity"] is not None else 0.0)
+        if speed > MAX_SPEED:
+            v.fail(where, "velocity", block["velocity"], f"must be at most {MAX_SPEED} m/s long")
+        if block["velocity_field"] != "uniform" and abs(block["amplitude"]) > MAX_SPEED:
+            v.fail(where, "amplitude", block["amplitude"],
+                   f"must lie in [-{MAX_SPEED}, {MAX_SPEED}] m/s")
         for k in range(dim):
             if block["max"][k] <= block["min"][k]:
                 v.fail(where, "max", block["max"], f"must exceed min {block['min']} on every axis")
@@ -730,7 +743,9 @@ def validate(data: dict, source: str) -> dict:
                    "allowed values are " + ", ".join(repr(n) for n in names))
         if spec["direction"] is None:
             spec["direction"] = [1.0] + [0.0] * (dim - 1)
-        if not 0.0 < math.hypot(*spec["direction"]) < math.inf:
+        with np.errstate(over="ignore"):  # the emitter normalises with numpy's norm
+            length = float(np.linalg.norm(spec["direction"]))
+        if not 0.0 < length < math.inf:
             v.fail(where, "direction", spec["direction"],
                    "must be a nonzero vector of finite length")
         for key in ("position", "reuse_box_min", "reuse_box_max"):
