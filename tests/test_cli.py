@@ -34,7 +34,7 @@ def _value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
     if isinstance(v, list):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     return repr(v)
@@ -100,6 +100,24 @@ BAD_SCENES = {
                     "[simulation] particle_radius is missing (required)"),
     "no fluid": (lambda d: d["fluid_blocks"][0].update(max=[0.01, 0.01]), "no fluid particles"),
     "mesh missing": (_mesh, "file = 'missing_tank.obj': no such mesh file"),
+    "name with a newline": (lambda d: d.update(name="two\nlines"),
+                            "name = 'two\\nlines': must not contain control characters"),
+    "block without particles": (
+        lambda d: d["fluid_blocks"].append({"material": "water", "min": [0.2, 0.0],
+                                            "max": [0.21, 0.2]}),
+        "[[fluid_blocks]] #2 max = [0.21, 0.2]: the block holds no particle"),
+    "sound speed below min_dt": (
+        lambda d: d.update(pressure={"solver": "wcsph", "stiffness": 1e14}),
+        "[pressure] stiffness = 100000000000000.0: the wcsph sound-speed limit is dt <= "),
+    "too many steps": (
+        lambda d: d["simulation"].update(end_time=1e6),
+        "[time] max_dt = 0.005: [simulation] end_time = 1e+06 s takes at least 2e+08 steps"),
+    "huge sphere": (
+        lambda d: d.update(simulation={"dimension": 2, "particle_radius": 0.02,
+                                       "precision": "float64"},
+                           boundaries=[{"type": "sphere", "center": [0.5, 0.5],
+                                        "radius": 1e5}]),
+        "[[boundaries]] #1 radius = 100000.0: the scene spans so many support radii"),
 }
 
 
@@ -333,3 +351,78 @@ def test_resume_equals_uninterrupted_run(tmp_path, capsys, uninterrupted, split,
     assert sorted(p.name for p in (out_dir / "frames").iterdir()) == \
         sorted(p.name for p in (reference / "frames").iterdir())
     assert read_log(out_dir) == read_log(reference)
+
+
+def test_scene_beyond_the_memory_limit_is_refused_with_the_estimate(tmp_path, capsys,
+                                                                    monkeypatch):
+    monkeypatch.setattr(runner, "MEMORY_LIMIT", 16 * 1024.0)  # the scene needs 36 KiB
+    scene = write_scene(tmp_path)
+    out_dir = tmp_path / "out"
+    for argv in (["info", scene], ["run", scene, "--out", out_dir, "--no-progress"]):
+        code, _, err = run_cli(capsys, *argv)
+        assert code == 2
+        assert_one_error_line(err, str(scene), "[[boundaries]] #1 max = [0.4, 0.4]",
+                              "~25 fluid and ~96 boundary particles",
+                              "of memory, more than the 16 KiB available")
+    assert not out_dir.exists()
+
+
+def test_estimate_needs_no_allocation_for_huge_scenes(tmp_path):
+    """The estimate counts a box's wall particles as sampling makes them, from the geometry:
+    a 1e7 m tank (a billion wall particles at spacing 0.04 m) costs nothing to estimate."""
+    small = runner.estimate(Scene.from_dict(BASE))
+    assert (small.fluid, small.boundary) == (25, boundary_count(write_scene(tmp_path)))
+    data = copy.deepcopy(BASE)
+    data["simulation"]["precision"] = "float64"
+    data["boundaries"] = [{"type": "box", "min": [0.0, 0.0], "max": [1e7, 1.5]}]
+    estimate = runner.estimate(Scene.from_dict(data))
+    assert 0.99e9 < estimate.boundary < 1.01e9 and estimate.fluid == 25
+    assert estimate.bytes > 100 * 1024**3
+
+
+def test_empty_output_path_is_refused(tmp_path, capsys):
+    code, _, err = run_cli(capsys, "run", write_scene(tmp_path), "--out", "", "--no-progress")
+    assert code == 2
+    assert_one_error_line(err, "--out", "an empty path")
+
+
+def test_refused_resume_creates_no_folders(tmp_path, capsys):
+    out_dir = tmp_path / "new"
+    code, _, err = run_cli(capsys, "run", write_scene(tmp_path), "--out", out_dir, "--resume",
+                           "--no-progress")
+    assert code == 1
+    assert_one_error_line(err, "no valid checkpoint")
+    assert not out_dir.exists()
+
+
+def test_temporary_files_of_a_killed_write_are_removed(tmp_path, capsys):
+    scene = write_scene(tmp_path, _set("simulation", "end_time", 0.02))
+    out_dir = tmp_path / "out"
+    assert run_cli(capsys, "run", scene, "--out", out_dir, "--no-progress")[0] == 0
+    left = [out_dir / "frames" / ".frame_00003.vtp.k2j4.tmp",
+            out_dir / "checkpoints" / ".checkpoint_00000006.h5.x9a1.tmp",
+            out_dir / ".tiny.pvd.abcd.tmp", out_dir / ".log.csv.q1w2.tmp"]
+    kept = out_dir / "frames" / "notes.tmp"
+    for path in left + [kept]:
+        path.write_bytes(b"partial")
+    code, _, err = run_cli(capsys, "run", scene, "--out", out_dir, "--resume", "--until", 0.03,
+                           "--no-progress")
+    assert code == 0, err
+    assert not any(path.exists() for path in left) and kept.exists()
+
+
+def test_a_full_disk_names_the_file(tmp_path, capsys, monkeypatch):
+    import errno
+
+    from multisph.io import _atomic
+
+    def full(path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(_atomic, "_fsync_path", full)
+    out_dir = tmp_path / "out"
+    code, _, err = run_cli(capsys, "run", write_scene(tmp_path), "--out", out_dir,
+                           "--no-progress")
+    assert code == 1
+    assert_one_error_line(err, "I/O error", str(out_dir / "frames" / "frame_00000.vtp"),
+                          "No space left on device")

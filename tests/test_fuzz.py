@@ -1,0 +1,40 @@
+"""Seeded mutations of the example scenes through the CLI: every one is accepted or refused
+cleanly (multisph.validation.fuzz), and the fuzzer itself reports what it should."""
+
+from __future__ import annotations
+
+import tomllib
+
+from multisph.validation import fuzz as fuzzer
+
+
+def test_mutated_examples_are_accepted_or_refused_cleanly(tmp_path):
+    problems = fuzzer.fuzz(seed=20240, count=300, run_count=10, workdir=tmp_path)
+    assert problems == [], "\n".join(problems)
+    runs = [p for p in tmp_path.glob("case_*/out") if p.is_dir()]
+    assert len(runs) == 10  # ten mutations went through 'run' too
+
+
+def test_the_fuzzer_reports_escaping_errors_and_unnamed_refusals(tmp_path, monkeypatch):
+    from multisph import cli
+
+    def broken(args):
+        raise IndexError("list index out of range")
+
+    monkeypatch.setitem(cli.__dict__, "_cmd_info", broken)
+    problems = fuzzer.fuzz(seed=1, count=3, workdir=tmp_path)
+    mutations = [p for p in problems if p.startswith("seed 1 #")]
+    assert len(mutations) == 3 and len(problems) > 3  # the warm-up's info failed too
+    assert all("IndexError: list index out of range escaped main" in p for p in mutations)
+    scene = tmp_path / "scene.toml"
+    assert fuzzer._check_answer(2, f"multisph: error: {scene}: it failed\n", scene) \
+        .startswith("refusal names no key")
+    assert fuzzer._check_answer(2, f"multisph: error: {scene}: [time] dt = 0: no\n", scene) is None
+    assert fuzzer._check_answer(1, "Traceback (most recent call last):\n", scene) is not None
+
+
+def test_the_toml_writer_round_trips_hostile_values():
+    data = {"name": "a\x00b\n\"c\\", "x": [float("inf"), -0.0, 2**63 - 1, True],
+            "t": {"k y": {"nested": [1, {"a": "é"}]}}, "arr": [{"a": 1}, {"b": [2.5]}]}
+    parsed = tomllib.loads(fuzzer.to_toml(data))
+    assert parsed == data
