@@ -209,7 +209,7 @@ def test_scene_files_above_the_size_cap_are_refused(tmp_path):
      "[[fluid_blocks]] #2 max = [0.4, 0.21]: the block holds no particle"),
     (_base(emitters=[{"material": "water", "position": [0.1, 0.3], "velocity": 1e300,
                       "width": 3}]),
-     "[[emitters]] #1 velocity = 1e+300: must lie in [1e-06, 10000.0]"),
+     "[[emitters]] #1 velocity = 1e+300: must be at most 10000.0 m/s"),
     (_base(time={"min_dt": 1e-3, "max_dt": 5e-3},
            emitters=[{"material": "water", "position": [0.1, 0.3], "velocity": 100.0,
                       "width": 3}]),
@@ -217,7 +217,7 @@ def test_scene_files_above_the_size_cap_are_refused(tmp_path):
      "min_dt = 0.001 s"),
     (_base(emitters=[{"material": "water", "position": [0.1, 0.3], "velocity": 1.0,
                       "width": 3, "direction": [1e308, 1e308]}]),
-     "[[emitters]] #1 direction = [1e+308, 1e+308]: must be a nonzero vector of finite length"),
+     "[[emitters]] #1 direction = [1e+308, 1e+308]: must be a vector of finite length"),
 ])
 def test_absurd_settings_are_refused_with_their_key(data, expected):
     with pytest.raises(SceneError) as error:

@@ -176,7 +176,7 @@ EMITTER_KEYS = {
     "material": ("str", _REQUIRED, None),
     "position": ("vector", _REQUIRED, None),  # centre of the emitting rectangle (3D) or line
     "direction": ("vector", None, None),  # default +x; the rows move along it
-    "velocity": ("float", _REQUIRED, (1e-6, 1e4)),  # speed of the emitted particles, m/s
+    "velocity": ("float", _REQUIRED, "positive"),  # speed of the emitted particles, m/s
     "width": ("int", _REQUIRED, (1, 100_000)),  # particles across
     "height": ("int", 1, (1, 100_000)),  # particles across the second axis (3D)
     "start_time": ("float", 0.0, "non-negative"),
@@ -745,15 +745,18 @@ def validate(data: dict, source: str) -> dict:
             spec["direction"] = [1.0] + [0.0] * (dim - 1)
         with np.errstate(over="ignore"):  # the emitter normalises with numpy's norm
             length = float(np.linalg.norm(spec["direction"]))
-        if not 0.0 < length < math.inf:
-            v.fail(where, "direction", spec["direction"],
-                   "must be a nonzero vector of finite length")
+        if length == 0.0:
+            v.fail(where, "direction", spec["direction"], "must not be the zero vector")
+        if not length < math.inf:
+            v.fail(where, "direction", spec["direction"], "must be a vector of finite length")
         for key in ("position", "reuse_box_min", "reuse_box_max"):
             coordinates(where, key, spec[key])
         row = spec["width"] * (spec["width"] if spec["shape"] == "circle" else spec["height"])
         if row > MAX_EMITTER_ROW:
             v.fail(where, "width", spec["width"], f"a row of width x height = {row} particles; "
                    f"at most {MAX_EMITTER_ROW}")
+        if spec["velocity"] > MAX_SPEED:
+            v.fail(where, "velocity", spec["velocity"], f"must be at most {MAX_SPEED} m/s")
         if spacing / spec["velocity"] < time["min_dt"]:
             v.fail(where, "velocity", spec["velocity"],
                    f"emits a row every {spacing / spec['velocity']:.3g} s, more often than "
