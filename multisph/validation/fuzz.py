@@ -421,3 +421,25 @@ def fuzz(seed: int, count: int, run_count: int = 0, workdir: str | Path | None =
         problems.append(f"seed {seed}: files written in the current folder {cwd}: "
                         + ", ".join(sorted(new_in_cwd)))
     return problems
+
+
+def _register() -> None:
+    from multisph.validation.case import CaseResult, Figure, case
+
+    @case("fuzz", "Scene fuzzing: malformed scenes are refused cleanly",
+          "mutations of examples/*.toml through 'multisph info' and 'multisph run'",
+          expected_seconds=900.0, quick_seconds=60.0)
+    def run_case(quick: bool) -> CaseResult:
+        count, runs = (300, 10) if quick else (3000, 100)
+        start = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix="multisph-fuzz-") as tmp:
+            problems = fuzz(seed=7, count=count, run_count=runs, workdir=tmp)
+        return CaseResult(
+            [Figure("problems (traceback, hang, stray file, refusal without a key)",
+                    len(problems), 0, "<=", note="; ".join(problems[:3])[:300]),
+             Figure("run time", time.perf_counter() - start, unit="s")],
+            setup=f"seed 7, {count} mutations through info, {runs} of them through run "
+                  "--until 0.002")
+
+
+_register()
