@@ -22,11 +22,11 @@ from multisph.validation.drops import circle_drop, distance_from, laplace_run
 laplace_run = cache(laplace_run)
 
 
-@pytest.mark.parametrize("radius,rho_a", [(0.1, 1000.0), (0.2, 2000.0)])
-def test_laplace_pressure_jump(radius, rho_a):
-    """Within 10 % of sigma / R for two radii (the second with a drop twice as dense)."""
-    sigma = 1.0
-    run = laplace_run(radius, sigma, rho_a)
+def test_laplace_pressure_jump():
+    """Within 10 % of sigma / R (R = 0.1 m; ``multisph validate laplace`` adds R = 0.2 m with
+    a drop twice as dense)."""
+    radius, sigma = 0.1, 1.0
+    run = laplace_run(radius, sigma, 1000.0)
     expected = sigma / run["radius"]
     assert abs(run["jump"] / expected - 1.0) < 0.10, (run["jump"], expected)
     assert run["max_speed"] < 0.02, run["max_speed"]  # settled (spurious currents ~2 mm/s)
