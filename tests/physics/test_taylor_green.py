@@ -32,6 +32,13 @@ def test_taylor_green_decay_of_the_maximum_speed():
     assert abs(run["mean_density"] - 1.0) < 0.01, run["mean_density"]
 
 
+def test_decay_check_fails_without_viscosity():
+    """The check can fail: the same vortex without viscosity does not decay, and its maximum
+    speed leaves the 10 % band within 0.1 s."""
+    run = decay(1.0 / 128.0, end=0.1, viscosity={"method": "none"})
+    assert np.any(np.abs(run["ratios"] - 1.0) > 0.10), run["ratios"]
+
+
 def test_enclosed_periodic_cg_does_not_chase_the_mean_density():
     """In a fully periodic domain without walls no motion changes the mean density, and a
     uniform stiffness moves no particle on a lattice. Before the solver removed the mean of
