@@ -21,8 +21,8 @@ import time
 import tomllib
 from pathlib import Path
 
-from multisph.render import frame_image, probe_pyvista, save_png
-from multisph.results import load_run
+from multisph.post.render import frame_image, probe_pyvista, save_png
+from multisph.post.results import load_run
 from multisph.runner import build_simulation, file_stem, run_scene
 from multisph.scene import Scene, SceneError
 

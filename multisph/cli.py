@@ -1,5 +1,6 @@
 """The ``multisph`` command: ``run SCENE``, ``info SCENE``, and ``render``, ``export`` and
-``report`` of a run directory (multisph.render, multisph.export, multisph.report).
+``report`` of a run directory (multisph.post.render, multisph.post.export and
+multisph.post.report).
 
 Exit status: 0 success, 2 a bad scene or bad arguments, 3 a blow-up, 1 any other run error
 (130 when interrupted). Every error is one line ``multisph: error: <message>`` on stderr.
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from multisph import __version__
-from multisph.results import ResultsError
+from multisph.post.results import ResultsError
 from multisph.runner import (
     RunError,
     build_simulation,
@@ -254,8 +255,8 @@ def _cmd_run(args) -> int:
 def _live_renderer(run_dir: Path):
     """A frame callback that writes RUN_DIR/render/live/frame_NNNNN.png while the run goes on
     (each with its own colour scale; the render after the run uses one scale for all)."""
-    from multisph.render import frame_image, save_png
-    from multisph.results import load_run
+    from multisph.post.render import frame_image, save_png
+    from multisph.post.results import load_run
 
     live = run_dir / "render" / "live"
 
@@ -270,7 +271,7 @@ def _live_renderer(run_dir: Path):
 
 
 def _render(run_dir: Path, **options) -> None:
-    from multisph.render import render_run
+    from multisph.post.render import render_run
 
     result = render_run(run_dir, **options)
     where = result.frames[0].parent if result.frames else run_dir
@@ -280,7 +281,7 @@ def _render(run_dir: Path, **options) -> None:
 
 
 def _cmd_export(args) -> int:
-    from multisph.export import export_run
+    from multisph.post.export import export_run
 
     result = export_run(args.run_dir, args.fmt, args.out, every=args.every,
                         surface_format=args.surface_format)
@@ -292,7 +293,7 @@ def _cmd_export(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from multisph.report import write_report
+    from multisph.post.report import write_report
 
     path = write_report(args.run_dir, args.out, field_name=args.field)
     print(f"wrote {path}")

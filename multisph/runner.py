@@ -44,12 +44,12 @@ from multisph.io import (
     latest_checkpoint,
     load_checkpoint,
     save_checkpoint,
-    write_picture,
     write_vtp,
 )
 from multisph.io._atomic import atomic_open
 from multisph.io.checkpoint import CHECKPOINT_PATTERN
 from multisph.neighbors import make_grid
+from multisph.post.picture import write_picture
 from multisph.scene import Scene, SceneError
 from multisph.scene.scene import MAX_PARTICLES, lattice_count
 from multisph.simulation import BlowUpError, Simulation

@@ -1,7 +1,6 @@
-"""Output and restart I/O: VTK particle files, ParaView time series, checkpoints, pictures."""
+"""Output and restart I/O: VTK particle files, ParaView time series, checkpoints."""
 
 from .checkpoint import checkpoint_name, latest_checkpoint, load_checkpoint, save_checkpoint
-from .picture import write_picture
 from .vtk import PvdIndex, read_vtp, write_vtp
 
 __all__ = [
@@ -11,6 +10,5 @@ __all__ = [
     "load_checkpoint",
     "read_vtp",
     "save_checkpoint",
-    "write_picture",
     "write_vtp",
 ]

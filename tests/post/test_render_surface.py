@@ -7,8 +7,8 @@ import plyfile
 import trimesh
 
 from multisph import cli
-from multisph.results import load_run
-from multisph.surface import reconstruct_surface, reconstruct_surfaces
+from multisph.post.results import load_run
+from multisph.post.surface import reconstruct_surface, reconstruct_surfaces
 
 
 def _check_closed(mesh: trimesh.Trimesh, volume: float, tolerance: float) -> float:

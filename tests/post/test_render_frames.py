@@ -8,9 +8,10 @@ import imageio.v2 as iio
 import numpy as np
 import pytest
 
-from multisph import cli, render
+from multisph import cli
 from multisph.io import read_vtp, write_vtp
-from multisph.results import ResultsError, load_run
+from multisph.post import render
+from multisph.post.results import ResultsError, load_run
 
 
 def _movie_frames(path: Path) -> tuple[int, tuple[int, int]]:

@@ -1,10 +1,10 @@
 """``multisph render``: PNG frames and an MP4 movie of a run, coloured by any point field.
 
 2D runs, and 3D runs when no OpenGL is available, are drawn with matplotlib's Agg backend
-(:func:`multisph.io.picture.picture_figure`; 3D as an x-y projection). 3D runs are drawn with
-pyvista off-screen (points as spheres, or the reconstructed liquid surface) after a probe in a
-subprocess has shown that it can render: pyvista takes the whole process down when there is
-no OpenGL (EGL, OSMesa or a display). Movies are written with imageio-ffmpeg's own ffmpeg.
+(:func:`multisph.post.picture.picture_figure`; 3D as an x-y projection). 3D runs are drawn
+with pyvista off-screen (points as spheres, or the reconstructed liquid surface) after a probe
+in a subprocess has shown that it can render: pyvista takes the whole process down when there
+is no OpenGL (EGL, OSMesa or a display). Movies are written with imageio-ffmpeg's own ffmpeg.
 
 Every frame of a series uses the same colour scale and the same view, so that a movie does not
 flicker. ``material`` is drawn in categorical colours named by the scene's materials.
@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from multisph.io._atomic import atomic_open, atomic_path
-from multisph.io.picture import category_color, picture_figure
-from multisph.results import Frame, ResultsError, RunFrames, field_values, load_run
+from multisph.post.picture import category_color, picture_figure
+from multisph.post.results import Frame, ResultsError, RunFrames, field_values, load_run
 
 __all__ = ["RenderError", "RenderResult", "frame_image", "probe_pyvista", "render_run", "save_png"]
 
@@ -363,7 +363,7 @@ def colors_count(fractions: np.ndarray) -> int:
 
 
 def _surface_meshes(run: RunFrames, points, fields):
-    from multisph.surface import reconstruct_surfaces
+    from multisph.post.surface import reconstruct_surfaces
 
     try:
         surfaces = reconstruct_surfaces(points, fields.get("material"), run.particle_radius or 0.0)

@@ -12,7 +12,7 @@ Formats (``--format``):
   potential and total energy and, per material, the particle count, the volume ``N V`` and the
   mean density error.
 * ``surface``: the liquid surface of every material of every frame (3D runs), as OBJ or PLY
-  (``multisph.surface``).
+  (``multisph.post.surface``).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ import numpy as np
 from multisph.io import read_vtp
 from multisph.io._atomic import atomic_open, atomic_path
 from multisph.kernels import lattice_volume
-from multisph.results import ResultsError, RunFrames, load_run, read_log
+from multisph.post.results import ResultsError, RunFrames, load_run, read_log
 
 __all__ = ["FORMATS", "ExportResult", "export_run", "frame_statistics", "write_ply",
            "write_vtkhdf"]
@@ -333,7 +333,7 @@ def export_run(run_dir: str | Path, fmt: str, out: str | Path | None = None, *, 
 
 
 def _export_surfaces(run: RunFrames, frames, directory: Path, surface_format: str) -> list[Path]:
-    from multisph.surface import reconstruct_surfaces, write_obj
+    from multisph.post.surface import reconstruct_surfaces, write_obj
 
     if run.dim != 3:
         raise ResultsError("surface reconstruction is for 3D runs; this run is 2D")

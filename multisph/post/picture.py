@@ -11,7 +11,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib.figure import Figure
 
-from ._atomic import atomic_open
+from multisph.io._atomic import atomic_open
 
 __all__ = ["CATEGORY_COLORS", "category_color", "picture_figure", "write_picture"]
 

@@ -3,8 +3,8 @@
 The page holds the run's summary, the picture of the last frame, a strip of frames (or the
 movie, when ``multisph render`` made one that is small enough), time-series plots of the
 per-frame statistics (``log.csv`` plus energies and per-material volumes, see
-:func:`multisph.export.frame_statistics`) and the scene's settings. Every image and the movie
-are inlined as base64 ``data:`` URLs: the page needs no network and no other file.
+:func:`multisph.post.export.frame_statistics`) and the scene's settings. Every image and the
+movie are inlined as base64 ``data:`` URLs: the page needs no network and no other file.
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from multisph import __version__
-from multisph.export import frame_statistics
 from multisph.io._atomic import atomic_open
-from multisph.render import frame_image
-from multisph.results import RunFrames, load_run
+from multisph.post.export import frame_statistics
+from multisph.post.render import frame_image
+from multisph.post.results import RunFrames, load_run
 
 __all__ = ["write_report"]
 

@@ -9,8 +9,8 @@ import numpy as np
 from matplotlib.colors import to_rgb
 
 from multisph.io import PvdIndex, write_vtp
-from multisph.io.picture import CATEGORY_COLORS
-from multisph.render import mixed_colors, render_run
+from multisph.post.picture import CATEGORY_COLORS
+from multisph.post.render import mixed_colors, render_run
 
 
 def test_mixed_colors_weights_the_palette():

@@ -8,7 +8,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from multisph.io.picture import write_picture
+from multisph.post.picture import write_picture
 
 
 def _check_png(path: Path) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import imageio.v3 as iio
 import numpy as np
 
-from multisph.io.picture import CATEGORY_COLORS, category_color, write_picture
+from multisph.post.picture import CATEGORY_COLORS, category_color, write_picture
 
 
 def test_category_color_uses_the_palette_and_falls_back():

@@ -12,9 +12,9 @@ import pyvista as pv
 import trimesh
 
 from multisph import cli
-from multisph.export import export_run, write_ply, write_vtkhdf
 from multisph.io import read_vtp
-from multisph.results import load_run
+from multisph.post.export import export_run, write_ply, write_vtkhdf
+from multisph.post.results import load_run
 
 
 def _vector_names(fields: dict[str, np.ndarray]) -> list[str]:
