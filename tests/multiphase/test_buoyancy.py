@@ -11,7 +11,6 @@ factor of 3 (an order of magnitude is what such an estimate can promise).
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from multisph.validation.buoyancy import (
     AMBIENT,
@@ -21,8 +20,10 @@ from multisph.validation.buoyancy import (
 )
 
 
-@pytest.mark.parametrize("blob_density", [500.0, 2000.0], ids=["light-rises", "heavy-sinks"])
-def test_blob_terminal_speed(blob_density):
+def test_light_blob_rises_at_its_terminal_speed():
+    """Density 500 in 1000 (``multisph validate buoyancy`` adds a heavy blob, 2000, that
+    sinks)."""
+    blob_density = 500.0
     sim = blob_simulation(blob_density)
     masses = {m: sim.state.mass[sim.state.material == m].sum() for m in (0, 1)}
     velocity = blob_velocity(sim, 0.3, 0.8)
