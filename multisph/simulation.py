@@ -16,15 +16,15 @@ import numpy as np
 from multisph.boundary import build_boundary, sample_boundaries
 from multisph.boundary.adami2012 import WALL_PRESSURES
 from multisph.emitters import build_emitters
-from multisph.kernels import KERNELS, kernel_value
-from multisph.multiphase import FORMULATIONS, SolverFields
-from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
-from multisph.operators import (
+from multisph.integrator import (
     add_to_velocity,
     integrate_positions,
     max_predicted_speed,
     max_speed,
 )
+from multisph.kernels import KERNELS, kernel_value
+from multisph.multiphase import FORMULATIONS, SolverFields
+from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
 from multisph.pressure import PRESSURE_SOLVERS
 from multisph.scene import Scene
 from multisph.shifting import SHIFTING_MODELS

@@ -12,19 +12,18 @@ pressure force as a neighbour of mass rho0_i V_b and density rho0_i (the mirror)
 
     a_i -= s_i sum_b rest_i V_b (k_i + p_b / rest_i^2) grad W_ib,
 
-in the solver's stiffness k = p / rho^2 and the formulation's fields (rest_i = rho0_i and
-s_i = 1 for the standard formulation; rest = 1 and s_i = 1 / rho0_i under density contrast).
-The k_i part is Akinci et al. 2012's term (:mod:`multisph.operators`, factor 1), which keeps the
-solvers' operator unchanged; this module adds the p_b part. With Akinci's term alone the
-particle rows next to a wall carry about twice the hydrostatic pressure, which squeezes them
-into the wall and stretches them along it (README, limitations); with p_b they carry the
-hydrostatic pressure.
+in the solvers' k = p / rho^2 and the formulation's fields (rest_i = rho0_i and s_i = 1 for the
+standard formulation; rest = 1 and s_i = 1 / rho0_i under density contrast). The k_i part is
+Akinci et al. 2012's term (:mod:`multisph.pressure.passes`, factor 1), which keeps the solvers'
+operator unchanged; this module adds the p_b part. With Akinci's term alone the particle rows
+next to a wall carry about twice the hydrostatic pressure, which squeezes them into the wall and
+stretches them along it (README, limitations); with p_b they carry the hydrostatic pressure.
 
-Inside an implicit solve p_b follows the iterate: after every update of the stiffness the
-change of p_b (clamped at zero where the solver clamps pressures) is applied to the
-velocities, so the wall pressure and the fluid pressure converge together. The hydrostatic
-part belongs to the constant-density solve (DFSPH's density solve, IISPH, WCSPH), not to
-DFSPH's divergence solve, whose stiffness only removes velocity divergence.
+Inside an implicit solve p_b follows the iterate: after every update of k the change of p_b
+(clamped at zero where the solver clamps pressures) is applied to the velocities, so the wall
+pressure and the fluid pressure converge together. The hydrostatic part belongs to the constant-
+density solve (DFSPH's density solve, IISPH, WCSPH), not to DFSPH's divergence solve, whose k
+only removes velocity divergence.
 
 Since a particle's own pressure enters the wall pressures it feels (a lone particle is all its
 wall particles see: p_b = p_i), DFSPH's factor alpha_i, the inverse diagonal of the Jacobi
@@ -47,8 +46,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from multisph.kernels import kernel_value
-from multisph.operators import FASTMATH, separation
+from multisph.geometry import separation
+from multisph.kernels import FASTMATH, kernel_value
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -80,13 +79,13 @@ def wall_pair_weights(position, boundary_position, rest_density, phase, b_start,
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def shepard_pressure(stiffness, density, phase, b_start, b_end, b_index, weight, weight_sum,
+def shepard_pressure(p_over_rho2, density, phase, b_start, b_end, b_index, weight, weight_sum,
                      out):
     """sum_f p_f W_bf / sum_f W_bf per wall particle and phase (f of that phase), with
     p_f = k_f rho_f^2."""
     out[:] = 0.0
-    for i in range(stiffness.shape[0]):
-        p = stiffness[i] * density[i] * density[i]
+    for i in range(p_over_rho2.shape[0]):
+        p = p_over_rho2[i] * density[i] * density[i]
         q = phase[i]
         for s in range(b_start[i], b_end[i]):
             out[b_index[s], q] += p * weight[s]
@@ -97,7 +96,7 @@ def shepard_pressure(stiffness, density, phase, b_start, b_end, b_index, weight,
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def add_wall_pressure(change, rest_density, force_scale, phase, b_volume, b_start, b_end,
+def add_wall_pressure(change, rest, force_scale, phase, b_volume, b_start, b_end,
                       b_index, b_grad, scale, out):
     """out_i -= scale s_i sum_b V_b (dp_b / rest_i) grad W_ib: the change dp_b of the wall
     pressures of i's phase in the mirrored pressure force (rest_i V_b dp_b / rest_i^2)."""
@@ -114,7 +113,7 @@ def add_wall_pressure(change, rest_density, force_scale, phase, b_volume, b_star
                 a1 += c * b_grad[s, 1]
             if dim > 2:
                 a2 += c * b_grad[s, 2]
-        si = scale * force_scale[i] / rest_density[i]
+        si = scale * force_scale[i] / rest[i]
         out[i, 0] -= si * a0
         if dim > 1:
             out[i, 1] -= si * a1
@@ -123,13 +122,13 @@ def add_wall_pressure(change, rest_density, force_scale, phase, b_volume, b_star
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def self_coupling(density, weight, rest_density, force_scale, phase, f_start, f_end, f_index,
+def self_coupling(density, weight, rest, force_scale, phase, f_start, f_end, f_index,
                   f_grad, b_volume, b_start, b_end, b_index, b_grad, pair_weight, weight_sum,
                   out):
     """The part of DFSPH's diagonal that k_i adds through its own share of the wall pressures:
     s_i (rho_i^2 / rest_i) H_i . (G_f + G_b), with H_i = sum_b V_b (W_ib / sum_f W_bf)
     grad W_ib (the sum over i's phase), G_f = sum_j w_j grad W_ij and G_b = sum_b rest_i V_b
-    grad W_ib (the sums of the factor in :func:`multisph.operators._factor_from_sums`)."""
+    grad W_ib (the sums of the factor in :func:`multisph.pressure.passes._factor_from_sums`)."""
     dim = f_grad.shape[1]
     for i in nb.prange(density.shape[0]):
         g0 = 0.0
@@ -150,15 +149,15 @@ def self_coupling(density, weight, rest_density, force_scale, phase, f_start, f_
             v = b_volume[b]
             total = weight_sum[b, phase[i]]
             share = v * pair_weight[s] / total if total > 0.0 else 0.0
-            g0 += rest_density[i] * v * b_grad[s, 0]
+            g0 += rest[i] * v * b_grad[s, 0]
             h0 += share * b_grad[s, 0]
             if dim > 1:
-                g1 += rest_density[i] * v * b_grad[s, 1]
+                g1 += rest[i] * v * b_grad[s, 1]
                 h1 += share * b_grad[s, 1]
             if dim > 2:
-                g2 += rest_density[i] * v * b_grad[s, 2]
+                g2 += rest[i] * v * b_grad[s, 2]
                 h2 += share * b_grad[s, 2]
-        out[i] = (force_scale[i] * density[i] * density[i] / rest_density[i]
+        out[i] = (force_scale[i] * density[i] * density[i] / rest[i]
                   * (h0 * g0 + h1 * g1 + h2 * g2))
 
 
@@ -179,10 +178,10 @@ class WallPressure:
     def prepare(self, sim) -> None:
         """After every neighbour search."""
 
-    def start(self, sim, stiffness, scale, out, hydrostatic: bool) -> None:
+    def start(self, sim, p_over_rho2, scale, out, hydrostatic: bool) -> None:
         """Apply the wall pressures of ``stiffness`` (the start of a solve)."""
 
-    def update(self, sim, stiffness, scale, out) -> None:
+    def update(self, sim, p_over_rho2, scale, out) -> None:
         """Apply the change of the wall pressures since the last call."""
 
 
@@ -233,16 +232,16 @@ class Adami2012(WallPressure):
         add_to_diagonal(extra, s.dfsph_factor)
         self._factor_done = True
 
-    def start(self, sim, stiffness, scale, out, hydrostatic: bool) -> None:
+    def start(self, sim, p_over_rho2, scale, out, hydrostatic: bool) -> None:
         if not self._factor_done:  # once per step, after the solver computed its factor
             self._extend_factor(sim)
         self._applied = np.zeros_like(self._weight_sum)
         self._hydrostatic_on = hydrostatic
-        self.update(sim, stiffness, scale, out)
+        self.update(sim, p_over_rho2, scale, out)
 
-    def update(self, sim, stiffness, scale, out) -> None:
+    def update(self, sim, p_over_rho2, scale, out) -> None:
         f, bl = sim.fields, sim.boundary_neighbors
-        shepard_pressure(stiffness, f.density, self._phase, bl.start, bl.end, bl.index,
+        shepard_pressure(p_over_rho2, f.density, self._phase, bl.start, bl.end, bl.index,
                          self._weight, self._weight_sum, self._shepard)
         pressure = self._shepard + self._hydrostatic if self._hydrostatic_on else self._shepard
         if sim.solver.clamp_negative:

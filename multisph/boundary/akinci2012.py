@@ -2,10 +2,30 @@
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
+from multisph.geometry import minimum_image
+from multisph.kernels import kernel_normalisation, kernel_value_normalised
 from multisph.neighbors import Grid, build_cells, find_neighbors
-from multisph.operators import boundary_volumes
+
+
+@nb.njit(cache=True, parallel=True)
+def boundary_volumes(b_position, start, end, index, h, kind, period, volume):
+    """V_b = 1 / sum_k W_bk over boundary neighbours k including b (Akinci 2012 eq. 4)."""
+    n, dim = b_position.shape
+    sigma = kernel_normalisation(h, kind, dim)
+    w0 = kernel_value_normalised(0.0, h, sigma, kind)
+    for b in nb.prange(n):
+        total = w0
+        for s in range(start[b], end[b]):
+            c = index[s]
+            r2 = 0.0
+            for k in range(dim):
+                d = minimum_image(b_position[b, k] - b_position[c, k], period[k])
+                r2 += d * d
+            total += kernel_value_normalised(np.sqrt(r2), h, sigma, kind)
+        volume[b] = 1.0 / total
 
 
 def compute_boundary_volumes(positions: np.ndarray, grid: Grid, kernel_kind: int,

@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from multisph.operators import summation_density
+from multisph.density import summation_density
 
 
 class SolverFields(NamedTuple):
@@ -29,7 +29,7 @@ class SolverFields(NamedTuple):
     density: np.ndarray  # the density the solvers keep at ``rest``
     rest: np.ndarray  # its rest value (also the weight of boundary volumes)
     scale: np.ndarray  # factor of force-per-mass terms (pressure, viscosity, tension)
-    # pairs take Hu & Adams' density-weighted pressure (multisph.operators._pressure_pass)
+    # pairs take Hu & Adams' density-weighted pressure (multisph.pressure.passes._pressure_pass)
     density_weighted: bool = False
 
 

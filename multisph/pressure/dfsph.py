@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from multisph.operators import (
+from multisph.density import density_change
+from multisph.pressure.base import PressureSolver
+from multisph.pressure.passes import (
     add_pressure_acceleration,
-    density_change,
-    dfsph_stiffness,
+    dfsph_jacobi_update,
     pressure_passes,
 )
-from multisph.pressure.base import PressureSolver
 
 
 class DFSPH(PressureSolver):
@@ -91,7 +91,7 @@ class DFSPH(PressureSolver):
         # solve against checking after each update.
         iterations = 0
         while True:
-            error = dfsph_stiffness(
+            error = dfsph_jacobi_update(
                 s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs, dt,
                 use_density, self.clamp_negative, min_neighbors, self.relaxation, k,
             )

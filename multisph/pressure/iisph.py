@@ -16,9 +16,9 @@ iteration stops when the mean compression is below ``max_density_error`` percent
 least ``min_iterations`` (2) iterations.
 
 Written on the same passes as DFSPH, in the stiffness k = p / rho^2 of
-:func:`multisph.operators.add_pressure_acceleration`: a_ii is (dt^2 times) the inverse DFSPH
+:func:`multisph.pressure.passes.add_pressure_acceleration`: a_ii is (dt^2 times) the inverse DFSPH
 factor of Bender & Koschier 2017 eq. 11, which is exactly the diagonal of A for this
-pressure force (:func:`multisph.operators.dfsph_factor`), and the velocities carry the
+pressure force (:func:`multisph.pressure.passes.dfsph_factor`), and the velocities carry the
 pressure acceleration of the current iterate, so rho_i^l is one continuity pass. The only
 differences from DFSPH's constant-density solver are IISPH's: no divergence-free solve,
 omega = 0.5, and the clamp p >= 0 on the pressure itself rather than on each iteration's
@@ -31,38 +31,40 @@ from __future__ import annotations
 
 import numba as nb
 
-from multisph.operators import FASTMATH, _density_change, pressure_passes
+from multisph.density import particle_density_change
+from multisph.kernels import FASTMATH
 from multisph.pressure.dfsph import DFSPH
+from multisph.pressure.passes import pressure_passes
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def iisph_jacobi_update(velocity, density, mass, rest_density, factor, f_start, f_end, f_index,
+def iisph_jacobi_update(velocity, density, weight, rest, factor, f_start, f_end, f_index,
                         f_grad, b_volume, b_start, b_end, b_index, b_grad, dt, clamp_negative,
-                        relaxation, stiffness, change):
+                        relaxation, p_over_rho2, change):
     """One relaxed Jacobi sweep of IISPH (Ihmsen et al. 2014, eq. 13-14) in k = p / rho^2.
 
-    The residual rho0_i - rho_i^l with rho_i^l = rho_i + dt D rho_i / Dt of the current
+    The residual rest_i - rho_i^l with rho_i^l = rho_i + dt D rho_i / Dt of the current
     velocities; k_i += omega residual alpha_i / dt^2 (alpha_i = 1 / a_ii up to dt^2), clamped
-    at k_i >= 0 when ``clamp_negative``. ``change`` receives the change of k_i, ``stiffness``
+    at k_i >= 0 when ``clamp_negative``. ``change`` receives the change of k_i, ``p_over_rho2``
     the new k_i. Returns the mean relative compression (the mean |error| when not clamped).
     """
     n = velocity.shape[0]
     error = 0.0
     scale = relaxation / (dt * dt)
     for i in nb.prange(n):
-        rate = _density_change(i, velocity, mass, rest_density, f_start, f_end, f_index, f_grad,
-                               b_volume, b_start, b_end, b_index, b_grad)
-        compression = density[i] + dt * rate - rest_density[i]  # rho_i^l - rho0_i
-        k = stiffness[i] + compression * factor[i] * scale
+        rate = particle_density_change(i, velocity, weight, rest, f_start, f_end, f_index,
+                                       f_grad, b_volume, b_start, b_end, b_index, b_grad)
+        compression = density[i] + dt * rate - rest[i]  # rho_i^l - rest_i
+        k = p_over_rho2[i] + compression * factor[i] * scale
         if clamp_negative:
             if k < 0.0:
                 k = 0.0
             if compression > 0.0:
-                error += compression / rest_density[i]
+                error += compression / rest[i]
         else:
-            error += abs(compression) / rest_density[i]
-        change[i] = k - stiffness[i]
-        stiffness[i] = k
+            error += abs(compression) / rest[i]
+        change[i] = k - p_over_rho2[i]
+        p_over_rho2[i] = k
     return error / max(n, 1)
 
 

@@ -3,20 +3,27 @@ flows", SCA 2007)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba as nb
 import numpy as np
 
-from multisph.operators import pressure_passes
 from multisph.pressure.base import PressureSolver
+from multisph.pressure.passes import pressure_passes
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 
 @nb.njit(cache=True, parallel=True)
-def tait_stiffness(density, rest_density, stiffness, exponent, clamp_negative, background,
-                   pressure, k):
-    """Tait equation p = B_i ((rho / rho0)^gamma - 1) (Becker & Teschner 2007, eq. 6); k = p/rho^2.
+def tait_pressure(density, rest, tait_stiffness, exponent, clamp_negative, background,
+                  pressure, p_over_rho2):
+    """Tait equation p = B_i ((rho / rho0)^gamma - 1) (Becker & Teschner 2007, eq. 6), and
+    k = (p + background) / rho^2 (``p_over_rho2``) for the pressure passes.
 
-    ``density`` and ``rest_density`` are the formulation's (:mod:`multisph.multiphase`), so the
-    ratio is rho~ / rho0 in the density-contrast formulation; B_i is per particle.
+    ``density`` and ``rest`` are the formulation's (:mod:`multisph.multiphase`), so the ratio
+    is rho~ / rho0 in the density-contrast formulation; B_i (``tait_stiffness``) is per
+    particle.
 
     ``background`` is added to the pressure used in the momentum equation: a constant pressure
     does not accelerate a smooth fluid, but keeps particles ordered where the flow has
@@ -24,11 +31,11 @@ def tait_stiffness(density, rest_density, stiffness, exponent, clamp_negative, b
     background c^2 rho0 the same way). ``pressure`` reports the Tait part.
     """
     for i in nb.prange(density.shape[0]):
-        p = stiffness[i] * ((density[i] / rest_density[i]) ** exponent - 1.0)
+        p = tait_stiffness[i] * ((density[i] / rest[i]) ** exponent - 1.0)
         if clamp_negative and p < 0.0:
             p = 0.0
         pressure[i] = p
-        k[i] = (p + background) / (density[i] * density[i])
+        p_over_rho2[i] = (p + background) / (density[i] * density[i])
 
 
 class WCSPH(PressureSolver):
@@ -44,17 +51,18 @@ class WCSPH(PressureSolver):
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)
-        self.stiffness = float(settings.get("stiffness") or 50000.0)
+        self.tait_stiffness = float(settings.get("stiffness") or 50000.0)
         speed = settings.get("sound_speed")
         self.speed_of_sound = None if speed is None else float(speed)
         self.exponent = float(settings.get("exponent", 7.0))
         self.background_pressure = float(settings.get("background_pressure", 0.0))
 
-    def particle_stiffness(self, sim) -> np.ndarray:
+    def particle_tait_stiffness(self, sim: Simulation) -> np.ndarray:
+        """B_i of every particle: the scene's B, or rho0_i c^2 / gamma."""
         s = sim.state
         b = sim.scratch("wcsph_tait_b", s.density)
         if self.speed_of_sound is None:
-            b[:] = self.stiffness
+            b[:] = self.tait_stiffness
         else:
             np.multiply(s.rest_density, self.speed_of_sound**2 / self.exponent, out=b)
         return b
@@ -62,9 +70,10 @@ class WCSPH(PressureSolver):
     def prepare(self, sim) -> None:
         f = sim.compute_density()
         s = sim.state
-        self._k = sim.scratch("wcsph_stiffness", s.density)
-        tait_stiffness(f.density, f.rest, self.particle_stiffness(sim), self.exponent,
-                       self.clamp_negative, self.background_pressure, s.pressure, self._k)
+        self._p_over_rho2 = sim.scratch("wcsph_p_over_rho2", s.density)
+        tait_pressure(f.density, f.rest, self.particle_tait_stiffness(sim), self.exponent,
+                      self.clamp_negative, self.background_pressure, s.pressure,
+                      self._p_over_rho2)
 
     def sound_speed(self, sim) -> float:
         """The speed of sound that bounds the time step.
@@ -85,7 +94,7 @@ class WCSPH(PressureSolver):
         lightest = float(np.min(rest)) if sim.state.count else 1.0
         heaviest = float(np.max(rest)) if sim.state.count else 1.0
         if self.speed_of_sound is None:  # one B: gamma B / rho0 is largest in the lightest
-            own = coupled = self.stiffness * self.exponent / lightest
+            own = coupled = self.tait_stiffness * self.exponent / lightest
         else:  # one c: B_i = rho0_i c^2 / gamma
             own = self.speed_of_sound**2
             coupled = own * heaviest / lightest
@@ -109,9 +118,10 @@ class WCSPH(PressureSolver):
             sim.non_pressure_acceleration()
         with sim.timer("pressure"):
             f = sim.fields
-            pressure_passes(f).accelerate(self._k, f.weight, f.rest, f.scale, *sim.pair_arrays(),
-                                      1.0, s.acceleration)
-            sim.wall_pressure.start(sim, self._k, 1.0, s.acceleration, hydrostatic=True)
+            pressure_passes(f).accelerate(self._p_over_rho2, f.weight, f.rest, f.scale,
+                                          *sim.pair_arrays(), 1.0, s.acceleration)
+            sim.wall_pressure.start(sim, self._p_over_rho2, 1.0, s.acceleration,
+                                    hydrostatic=True)
         with sim.timer("other"):
             dt = sim.choose_time_step()
             sim.add_acceleration(dt)

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from multisph.operators import FASTMATH
+from multisph.kernels import FASTMATH
 from multisph.shifting.base import ShiftingModel
 
 

@@ -58,7 +58,8 @@ import math
 import numba as nb
 import numpy as np
 
-from multisph.operators import FASTMATH, separation
+from multisph.geometry import separation
+from multisph.kernels import FASTMATH
 from multisph.tension.base import TensionModel
 
 COHESION_2D = 25280.0 / 627.0  # C(r) = COHESION_2D / (pi h^8) * shape(r) in 2D

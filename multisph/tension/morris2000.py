@@ -67,8 +67,8 @@ import math
 import numba as nb
 import numpy as np
 
-from multisph.kernels import kernel_normalisation, kernel_value_normalised
-from multisph.operators import FASTMATH, minimum_image
+from multisph.geometry import minimum_image
+from multisph.kernels import FASTMATH, kernel_normalisation, kernel_value_normalised
 from multisph.tension.base import TensionModel
 
 

@@ -5,21 +5,22 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from multisph.operators import FASTMATH, minimum_image
+from multisph.geometry import minimum_image
+from multisph.kernels import FASTMATH
 from multisph.viscosity.base import ViscosityModel
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def morris_viscosity(
-    position, velocity, density, mass, force_scale, rest_density, nu, f_start, f_end, f_index,
+    position, velocity, density, weight, force_scale, rest_density, nu, f_start, f_end, f_index,
     f_grad, b_position, b_volume, b_normal, b_depth, b_start, b_end, b_index, b_grad,
     b_no_slip, smoothing_length, spacing, any_no_slip, period, out,
 ):
-    """a_i += s_i sum_j m_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2)
+    """a_i += s_i sum_j w_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2)
     v_ij.
 
     Morris et al. 1997, eq. 8, with dynamic viscosity mu = rho0 nu per particle. ``density``,
-    ``mass`` and s = ``force_scale`` are the multiphase formulation's fields (weights w and
+    ``weight`` (w) and s = ``force_scale`` are the multiphase formulation's fields (weights w and
     densities; in the density-contrast formulation this is the viscosity force of Solenthaler
     & Pajarola 2008, eq. 8, with m_j / rho_j = 1 / delta_j). The boundary particles b with
     ``b_no_slip[b]`` (no-slip walls) enter with mass rho0_i V_b, density rho0_i and the
@@ -61,7 +62,7 @@ def morris_viscosity(
                 r2 += d2 * d2
                 dot += d2 * f_grad[s, 2]
             mu_j = rest_density[j] * nu[j]
-            c = mass[j] * (mu_i + mu_j) / density[j] * dot / (r2 + eps)
+            c = weight[j] * (mu_i + mu_j) / density[j] * dot / (r2 + eps)
             a0 += c * (v0 - velocity[j, 0])
             if dim > 1:
                 a1 += c * (v1 - velocity[j, 1])

@@ -5,15 +5,17 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from multisph.kernels import kernel_normalisation, kernel_value_normalised
-from multisph.operators import FASTMATH, minimum_image
+from multisph.geometry import minimum_image
+from multisph.kernels import FASTMATH, kernel_normalisation, kernel_value_normalised
 from multisph.viscosity.base import ViscosityModel
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def xsph_correction(position, velocity, density, mass, f_start, f_end, f_index, h, kind, epsilon,
-                    period, out):
-    """dv_i = epsilon sum_j 2 m_j / (rho_i + rho_j) (v_j - v_i) W_ij (Monaghan 1989, eq. 2.6)."""
+def xsph_correction(position, velocity, density, weight, f_start, f_end, f_index, h, kind,
+                    epsilon, period, out):
+    """dv_i = epsilon sum_j 2 w_j / (rho_i + rho_j) (v_j - v_i) W_ij (Monaghan 1989, eq. 2.6),
+    with the weights w (masses m_j, or volumes under density contrast) and densities of the
+    multiphase formulation."""
     n, dim = position.shape
     sigma = kernel_normalisation(h, kind, dim)
     for i in nb.prange(n):
@@ -27,7 +29,7 @@ def xsph_correction(position, velocity, density, mass, f_start, f_end, f_index, 
                 d = minimum_image(position[i, k] - position[j, k], period[k])
                 r2 += d * d
             w = kernel_value_normalised(np.sqrt(r2), h, sigma, kind)
-            c = 2.0 * mass[j] / (density[i] + density[j]) * w
+            c = 2.0 * weight[j] / (density[i] + density[j]) * w
             dv0 += c * (velocity[j, 0] - velocity[i, 0])
             if dim > 1:
                 dv1 += c * (velocity[j, 1] - velocity[i, 1])

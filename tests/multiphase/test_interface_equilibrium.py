@@ -29,7 +29,7 @@ import pytest
 
 from multisph import Scene, Simulation
 from multisph.kernels import kernel
-from multisph.operators import add_pressure_acceleration, add_pressure_acceleration_weighted
+from multisph.pressure.passes import add_pressure_acceleration, add_pressure_acceleration_weighted
 
 D = 0.02
 G = 9.81

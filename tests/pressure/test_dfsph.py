@@ -28,7 +28,7 @@ def periodic_box(clamp: bool) -> Simulation:
 
 
 def mean_divergence_error(sim, dt):
-    from multisph.operators import density_change
+    from multisph.density import density_change
 
     s, f = sim.state, sim.fields
     out = np.empty(s.count)
@@ -58,13 +58,13 @@ def test_jacobi_stalls_on_smooth_modes():
 
 
 def _jacobi_iterations(sim, dt):
-    from multisph.operators import add_pressure_acceleration, dfsph_stiffness
+    from multisph.pressure.passes import add_pressure_acceleration, dfsph_jacobi_update
 
     s, f = sim.state, sim.fields
     pairs = sim.pair_arrays()
     k = np.empty(s.count)
     for iteration in range(2000):
-        error = dfsph_stiffness(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
+        error = dfsph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
                                 *pairs, dt, False, False, 7, 0.5, k)
         if error <= sim.solver.max_divergence_error:
             return iteration

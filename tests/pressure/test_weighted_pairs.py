@@ -1,6 +1,6 @@
 """Hu & Adams' (2006) density-weighted pair pressure under density contrast
 (``[multiphase] interface_pressure = "hu_adams2006"``): the passes of
-:func:`multisph.operators._pressure_pass` with ``weighted``.
+:func:`multisph.pressure.passes._pressure_pass` with ``weighted``.
 
 Checked here: with one density the pass is the plain one; with two it conserves momentum; its
 DFSPH factor is the diagonal of the operator it applies (the density change of particle i per
@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from multisph import Scene, Simulation
-from multisph.operators import (
+from multisph.density import density_change
+from multisph.pressure.passes import (
     add_pressure_acceleration,
     add_pressure_acceleration_weighted,
-    density_change,
     dfsph_factor,
     dfsph_factor_weighted,
 )
