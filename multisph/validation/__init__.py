@@ -32,7 +32,8 @@ __all__ = ["CASES", "Case", "CaseResult", "Figure", "case", "load_cases"]
 
 
 def run_validation(names: list[str] | None, out, quick: bool = False, echo=print) -> dict:
-    """Run the named cases (all when ``names`` is empty) and write the report into ``out``.
+    """Run the named cases (all when ``names`` is empty) and write the report into ``out``
+    (updated after every case).
 
     A case that raises is reported as failed with its error; the others still run. Returns the
     report's paths and whether every judged figure passed.
@@ -63,9 +64,11 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
                                         note=last)], setup="the case raised")
         seconds = time.perf_counter() - start
         entries.append((spec, result, seconds))
+        # written after every case, so a long run that is stopped keeps what it measured
+        paths = write_report([(spec, result, seconds)], out, quick=quick, started=started,
+                             order=list(cases))
         judged = [f for f in result.figures if f.judged]
         failed = [f.name for f in judged if not f.passed]
         echo(f"validate: {spec.name}: {len(judged) - len(failed)} / {len(judged)} figures "
              f"pass in {seconds:.0f} s" + (f"; failed: {'; '.join(failed)}" if failed else ""))
-    paths = write_report(entries, out, quick=quick, started=started, order=list(cases))
     return {"paths": paths, "passed": all(r.passed for _, r, _ in entries)}

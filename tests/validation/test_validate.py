@@ -1,0 +1,107 @@
+"""``multisph validate``: the report's files, merging of reruns, pass and fail, the listing."""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+import pytest
+from matplotlib.figure import Figure as MplFigure
+
+from multisph import cli
+from multisph.validation import load_cases
+from multisph.validation.case import CaseResult, Figure
+from multisph.validation.report import readme_table
+
+case_module = importlib.import_module("multisph.validation.case")
+
+
+@pytest.fixture
+def fake_cases(monkeypatch):
+    """Three registered cases that measure nothing: one passes, one misses its limit, one
+    raises."""
+    registry = {}
+    monkeypatch.setattr(case_module, "CASES", registry)
+    monkeypatch.setattr("multisph.validation.CASES", registry)
+    monkeypatch.setattr("multisph.validation.load_cases", lambda: registry)
+    calls = []
+
+    def good(quick):
+        calls.append(("good", quick))
+        fig = MplFigure()
+        fig.add_subplot().plot([0, 1], [0, 1])
+        return CaseResult([Figure("error", 0.02, 0.05, "abs<"),
+                           Figure("run time", 1.0, unit="s")], setup="tiny",
+                          plots=[("line", fig)])
+
+    def bad(quick):
+        calls.append(("bad", quick))
+        return CaseResult([Figure("speed", 3.0, 2.0, "<", "m/s")], setup="tiny")
+
+    def broken(quick):
+        raise RuntimeError("no fluid")
+
+    case_module.case("good", "A good case", "ref A", 10.0, 1.0)(good)
+    case_module.case("bad", "A bad case", "ref B", 20.0, 2.0)(bad)
+    case_module.case("broken", "A broken case", "ref C", 5.0, 1.0)(broken)
+    return calls
+
+
+def test_report_files_and_exit_status(fake_cases, tmp_path, capsys):
+    assert cli.main(["validate", "good", "--quick", "--out", str(tmp_path)]) == 0
+    assert fake_cases == [("good", True)]
+    for name in ("report.md", "report.html", "results.json", "good_0.png"):
+        assert (tmp_path / name).is_file(), name
+    md = (tmp_path / "report.md").read_text()
+    assert "| good | A good case | 1 / 1 | none |" in md
+    assert "| error | 0.02 | |x| < 0.05 | pass |" in md
+    assert "data:image/png;base64," in (tmp_path / "report.html").read_text()
+    # a figure beyond its limit: exit 1, FAIL in the table, the value in the summary
+    assert cli.main(["validate", "bad", "--out", str(tmp_path)]) == 1
+    md = (tmp_path / "report.md").read_text()
+    assert "| speed | 3 m/s | < 2 m/s | FAIL |" in md
+    # the rerun kept the first case: both are in the report, in registry order
+    cases = json.loads((tmp_path / "results.json").read_text())["cases"]
+    assert list(cases) == ["good", "bad"]
+    assert cases["good"]["mode"] == "quick" and cases["bad"]["mode"] == "full"
+    table = readme_table(tmp_path / "results.json")
+    assert "| A bad case | 0 / 1 | speed | 3 m/s | < 2 m/s | FAIL |" in table
+    assert "| A good case | 1 / 1 | error | 0.02 | |x| < 0.05 | pass |" in table
+
+
+def test_a_case_that_raises_is_a_failed_case(fake_cases, tmp_path):
+    assert cli.main(["validate", "broken", "good", "--out", str(tmp_path)]) == 1
+    cases = json.loads((tmp_path / "results.json").read_text())["cases"]
+    assert cases["broken"]["figures"][0]["passed"] is False
+    assert "RuntimeError: no fluid" in cases["broken"]["figures"][0]["note"]
+    assert cases["good"]["figures"][0]["passed"] is True  # the suite went on
+
+
+def test_unknown_case_and_listing(fake_cases, tmp_path, capsys):
+    assert cli.main(["validate", "nonesuch", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("multisph: error: unknown validation case(s) 'nonesuch'")
+    assert "good, bad, broken" in err
+    assert not (tmp_path / "results.json").exists()
+    assert cli.main(["validate", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "good" in out and "A bad case (full about 0 min, quick 0.0 min)" in out
+
+
+def test_every_physics_case_is_registered():
+    """The cases the README's table summarises, each with a run time for --list."""
+    cases = load_cases()
+    for name in ("hydrostatic", "poiseuille", "taylor_green", "dam_break", "two_layer",
+                 "buoyancy", "laplace", "mixed_walls", "fuzz"):
+        assert name in cases, name
+        assert cases[name].expected_seconds >= cases[name].quick_seconds > 0
+
+
+def test_figure_limits():
+    assert Figure("x", -0.04, 0.05, "abs<").passed
+    assert not Figure("x", -0.06, 0.05, "abs<").passed
+    assert not Figure("x", float("nan"), 1.0, "<").passed
+    assert Figure("x", 2.0, 1.0, ">").passed
+    assert Figure("x", 2.0).passed is None
+    with pytest.raises(ValueError):
+        Figure("x", 1.0, 1.0, "~")
