@@ -294,13 +294,8 @@ def _pressure_plot(title: str, results: dict):
     return fig
 
 
-@case("two_layer", "Two-layer tank at rest, 1:2 to 1:1000",
-      "hydrostatics of stacked fluids; Solenthaler & Pajarola 2008, section 3",
-      expected_seconds=2400.0, quick_seconds=120.0)
-def run_case(quick: bool) -> CaseResult:
+def _run_matrix(matrix: dict, settle_time: float) -> CaseResult:
     figures, plots = [], []
-    matrix = {"dfsph": (10,), "iisph": (10,), "wcsph_sound_speed": (10,)} if quick else MATRIX
-    settle_time = 1.5 if quick else 3.0
     for solver, ratios in matrix.items():
         results = {}
         for ratio in ratios:
@@ -315,3 +310,30 @@ def run_case(quick: bool) -> CaseResult:
     return CaseResult(figures, setup=f"tank 0.3 m wide, layers 0.24 m (12 rows each), r = "
                       f"{RADIUS} m, settled {settle_time} s then averaged 0.3 s; XSPH 0.05",
                       plots=plots)
+
+
+# one validation case per solver variant, so that the report shows a line each
+VARIANTS = {
+    "two_layer": ("dfsph", "DFSPH", 900.0),
+    "two_layer_iisph": ("iisph", "IISPH", 1500.0),
+    "two_layer_wcsph": ("wcsph_sound_speed", "WCSPH (one speed of sound)", 2400.0),
+    "two_layer_hu_adams": ("dfsph_hu_adams", "DFSPH, Hu & Adams pair pressure", 900.0),
+    "two_layer_wcsph_hu_adams": ("wcsph_hu_adams", "WCSPH, Hu & Adams pair pressure", 900.0),
+    "two_layer_adami": ("dfsph_adami", "DFSPH, adami2012 wall pressure", 900.0),
+    "two_layer_hu_adams_adami": ("dfsph_hu_adams_adami",
+                                 "DFSPH, Hu & Adams pair and adami2012 walls", 900.0),
+}
+
+
+def _register(name: str, solver: str, title: str, seconds: float) -> None:
+    @case(name, f"Two-layer tank at rest, {title}, 1:2 to 1:1000",
+          "hydrostatics of stacked fluids; Solenthaler & Pajarola 2008, section 3",
+          expected_seconds=seconds, quick_seconds=60.0)
+    def run_case(quick: bool) -> CaseResult:
+        if quick:
+            return _run_matrix({solver: (10,)}, 1.5)
+        return _run_matrix({solver: MATRIX[solver]}, 3.0)
+
+
+for _name, (_solver, _title, _seconds) in VARIANTS.items():
+    _register(_name, _solver, _title, _seconds)
