@@ -8,6 +8,11 @@ the mean relative density error ``max_density_error`` and the mean relative dens
 step ``max_divergence_error``, each measured, as there, on the residual an iteration starts from
 (the iteration's update is applied after the check, so the state left is one update further).
 
+``linear_solver`` picks the iteration of both solves: ``"jacobi"``, DFSPH's own update, or
+``"cg"``, preconditioned conjugate gradients (:mod:`multisph.pressure.conjugate_gradient`) on
+the same equations for sources of both signs, for closed and periodic domains where nothing is
+clamped. The scene sets it to ``"cg"`` when it is not given and ``clamp_negative = false``.
+
 With the divergence solver and warm starts on (the defaults), the factor alpha_i is computed in
 the divergence solve's warm-start pass instead of a pass of its own: after :meth:`prepare`,
 ``state.dfsph_factor`` is current only once a step has begun.
@@ -17,13 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from multisph.density import density_change
 from multisph.pressure.base import PressureSolver
-from multisph.pressure.passes import (
-    add_pressure_acceleration,
-    dfsph_jacobi_update,
-    pressure_passes,
-)
+from multisph.pressure.conjugate_gradient import solve_conjugate_gradient
+from multisph.pressure.passes import dfsph_jacobi_update, pressure_passes
 
 
 class DFSPH(PressureSolver):
@@ -41,6 +42,7 @@ class DFSPH(PressureSolver):
         self.warm_start = bool(settings.get("warm_start", True))
         # omega of the Jacobi update: 1 as in SPlisHSPlasH; < 1 damps it (IISPH uses 0.5)
         self.relaxation = float(settings.get("relaxation") or 1.0)
+        self.linear_solver = settings.get("linear_solver", "jacobi")
         self._factor_pending = False  # alpha still to be computed by the divergence warm start
 
     def prepare(self, sim) -> None:
@@ -77,9 +79,9 @@ class DFSPH(PressureSolver):
         # iteration, as SPlisHSPlasH's does
         min_iterations = self.min_iterations if use_density else 1
         min_neighbors = 20 if sim.dim == 3 else 7
-        if not self.clamp_negative:  # the scene refuses adami2012 wall pressures here
-            return self._solve_conjugate_gradient(sim, dt, use_density, tolerance, total,
-                                                  min_iterations)
+        if self.linear_solver == "cg":  # the scene refuses adami2012 wall pressures here
+            return solve_conjugate_gradient(sim, dt, use_density, tolerance, total,
+                                            min_iterations, self.max_iterations)
         # the wall pressures follow the iterate (adami2012; the hydrostatic part belongs to
         # the density solve only)
         wall = sim.wall_pressure
@@ -102,83 +104,6 @@ class DFSPH(PressureSolver):
             converged = error <= tolerance and iterations >= min_iterations
             if converged or iterations >= self.max_iterations:
                 return iterations, error
-
-    def _solve_conjugate_gradient(self, sim, dt, use_density, tolerance, total,
-                                  min_iterations):
-        """Both-signs sources: preconditioned conjugate gradients on the same equations.
-
-        Without clamping the pressure equation M k = s / dt^2 is linear, with M k =
-        (D rho / Dt of the velocity change dt G k) / dt and G the pressure acceleration of
-        :func:`add_pressure_acceleration`; M is symmetric positive semi-definite for equal
-        weights w (single phase, or any phases in the density-contrast formulation). The
-        Jacobi iteration of DFSPH damps smooth pressure modes (a vortex, a closed
-        box) only very slowly, and without clamping it was measured to diverge; CG with the
-        DFSPH factor alpha as Jacobi preconditioner converges in a few tens of iterations. The
-        velocity is updated once, with the converged stiffness. There is no free surface in
-        such problems, so the few-neighbour rule of the divergence source is not applied.
-
-        In a fully periodic domain without walls a uniform stiffness moves no particle (the
-        symmetric pressure force of a constant field is the small shifting term 2 k sum grad W),
-        and no motion changes the mean density of a fixed volume: M is (nearly) singular with
-        the constant vector as null space, and the mean of the source cannot be removed. CG then
-        chased that mean with stiffnesses of 1e4 and flipped a Taylor-Green vortex in one step.
-        There CG runs on P M P with P the projection onto zero mean (source, operator output and
-        preconditioned residual), the standard treatment of a pure-Neumann Poisson problem:
-        pressure is defined up to a constant, and the solver removes density deviations from
-        the mean.
-        """
-        s = sim.state
-        f = sim.fields
-        pairs = sim.pair_arrays()
-        n = s.count
-        velocity_change = sim.scratch("cg_velocity", s.velocity)
-        change = sim.scratch("cg_change", s.density)
-
-        def operator(k):
-            velocity_change[:] = 0.0
-            add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, -dt,
-                                      velocity_change)
-            density_change(velocity_change, f.weight, f.rest, *pairs, change)
-            return change / dt
-
-        density_change(s.velocity, f.weight, f.rest, *pairs, change)
-        source = dt * change.astype(np.float64)
-        if use_density:
-            source += f.density - f.rest
-        enclosed = sim.boundary.position.shape[0] == 0 and all(sim.periodic[:sim.dim])
-
-        def project(a):  # P: onto zero mean where the constant is a null vector, else identity
-            return a - a.mean() if enclosed else a
-
-        source = project(source)
-        inverse_rest = 1.0 / f.rest.astype(np.float64)
-        residual = source / dt**2
-        error = float(np.mean(np.abs(source) * inverse_rest))
-        k = np.zeros(n)
-        z = project(s.dfsph_factor * residual)
-        direction = z.copy()
-        rz = float(residual @ z)
-        iterations = 0
-        while ((error > tolerance or iterations < min_iterations)
-               and iterations < self.max_iterations and rz > 0.0):
-            m_direction = project(operator(direction.astype(s.density.dtype))
-                                  .astype(np.float64))  # P M P
-            curvature = float(direction @ m_direction)
-            if curvature <= 0.0:
-                break
-            step = rz / curvature
-            k += step * direction
-            residual -= step * m_direction
-            error = float(np.mean(np.abs(residual) * dt**2 * inverse_rest))
-            z = project(s.dfsph_factor * residual)
-            rz_next = float(residual @ z)
-            direction = z + (rz_next / rz) * direction
-            rz = rz_next
-            iterations += 1
-        k_typed = k.astype(s.density.dtype)
-        add_pressure_acceleration(k_typed, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
-        total += k_typed
-        return iterations, error
 
     def step(self, sim) -> dict:
         s = sim.state

@@ -143,9 +143,9 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "(Becker & Teschner 2007)."),
         "clamp_negative": (
             "Clamp negative pressures to zero (compression-only sources: right at free "
-            "surfaces). `false` for closed or periodic domains: DFSPH then solves with "
-            "preconditioned conjugate gradients for both signs, IISPH drops its clamp p >= 0, "
-            "WCSPH keeps negative Tait pressures."),
+            "surfaces). `false` for closed or periodic domains: DFSPH then solves for both "
+            "signs (with conjugate gradients unless `linear_solver = \"jacobi\"`), IISPH drops "
+            "its clamp p >= 0, WCSPH keeps negative Tait pressures."),
         "dfsph.min_iterations": "Fewest iterations of the constant-density solve.",
         "dfsph.max_iterations": (
             "Most iterations per solve. A solve that stops here above its tolerance is counted "
@@ -160,6 +160,13 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
         "dfsph.divergence_solver": "Run the divergence-free solve in every step.",
         "dfsph.warm_start": "Start each solve from half the last step's stiffness.",
         "dfsph.relaxation": "Relaxation factor of the Jacobi update (1: DFSPH's own update).",
+        "dfsph.linear_solver": (
+            "The iteration of both solves: `jacobi`, DFSPH's own update (Bender & Koschier "
+            "2017), or `cg`, conjugate gradients preconditioned with the DFSPH factor, for "
+            "sources of both signs (needs `clamp_negative = false`, the symmetric pair pressure "
+            "and `akinci2012` walls). Unset: `cg` with `clamp_negative = false`, else `jacobi`. "
+            "Unclamped Jacobi converges slowly on smooth pressure modes (a vortex, a closed "
+            "box)."),
         "iisph.min_iterations": "Fewest iterations of the pressure solve.",
         "iisph.max_iterations": (
             "Most iterations. A solve that stops here above its tolerance is counted in "
@@ -189,8 +196,8 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "The pair pressure of density contrast: `solenthaler2008`, p_i + p_j (their eq. 6), "
             "or `hu_adams2006`, 2 (rho0_j p_i + rho0_i p_j) / (rho0_i + rho0_j) (Hu & Adams "
             "2006, eq. 9), continuous pressure across interfaces. `hu_adams2006` needs "
-            "`formulation = \"density_contrast\"` and, with dfsph or iisph, "
-            "`clamp_negative = true`."),
+            "`formulation = \"density_contrast\"`, with dfsph `linear_solver = \"jacobi\"` "
+            "and with iisph `clamp_negative = true`."),
     },
     "viscosity": {
         "method": (
@@ -220,7 +227,7 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "term alone (as SPlisHSPlasH), or `adami2012`: the wall particles carry the pressure "
             "the fluid extrapolates to them (Adami, Hu & Adams 2012, eq. 27), one per phase, "
             "mirrored into the pressure force, so the wall rows hold the hydrostatic pressure. "
-            "`adami2012` with dfsph needs `clamp_negative = true`."),
+            "`adami2012` with dfsph needs `linear_solver = \"jacobi\"`."),
     },
     "surface_tension": {
         "method": (

@@ -70,6 +70,8 @@ PRESSURE_KEYS = {
         "divergence_solver": ("bool", True, None),
         "warm_start": ("bool", True, None),
         "relaxation": ("float", 1.0, (0.05, 1.0)),
+        # unset: "cg" where clamp_negative = false, "jacobi" otherwise (set by validate)
+        "linear_solver": ("choice", None, ("jacobi", "cg")),
     },
     "iisph": {
         "min_iterations": ("int", 2, (0, 10_000)),
@@ -608,6 +610,18 @@ def _wall_faces(v: _Validator, where: str, table: dict, wall: str, periodic) -> 
     return {face: table.get(face, wall) for i, face in enumerate(faces) if not periodic[i // 2]}
 
 
+def _dfsph_linear_solver(v: _Validator, pressure: dict) -> str:
+    """DFSPH's ``linear_solver``, set where the scene leaves it out: conjugate gradients solve
+    the linear equations of unclamped sources, Jacobi the clamped ones."""
+    if pressure["linear_solver"] is None:
+        pressure["linear_solver"] = "jacobi" if pressure["clamp_negative"] else "cg"
+    elif pressure["linear_solver"] == "cg" and pressure["clamp_negative"]:
+        v.fail("[pressure]", "linear_solver", "cg",
+               "needs clamp_negative = false (conjugate gradients solve the linear equations of "
+               "unclamped sources)")
+    return pressure["linear_solver"]
+
+
 def validate(data: dict, source: str) -> dict:
     """Check every key of a scene dict and fill defaults; raise :class:`SceneError`."""
     if not isinstance(data, dict):
@@ -679,6 +693,7 @@ def validate(data: dict, source: str) -> dict:
                                           out["pressure"]["sound_speed"]):
         v.fail("[pressure]", "sound_speed", out["pressure"]["sound_speed"],
                "give either stiffness (one Tait B for all phases) or sound_speed, not both")
+    cg = solver == "dfsph" and _dfsph_linear_solver(v, out["pressure"]) == "cg"
     out["viscosity"] = v.section("[viscosity]", data.get("viscosity", {}), VISCOSITY_KEYS)
     out["shifting"] = v.section("[shifting]", data.get("shifting", {}), SHIFTING_KEYS)
     out["multiphase"] = v.section("[multiphase]", data.get("multiphase", {}), MULTIPHASE_KEYS)
@@ -686,18 +701,20 @@ def validate(data: dict, source: str) -> dict:
         if out["multiphase"]["formulation"] != "density_contrast":
             v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
                    "applies to formulation = 'density_contrast' only")
-        if solver in ("dfsph", "iisph") and not out["pressure"]["clamp_negative"]:
+        if cg:
             v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
-                   "needs [pressure] clamp_negative = true: the conjugate-gradient solve of "
-                   "clamp_negative = false needs the symmetric pair pressure 'solenthaler2008'")
+                   "needs [pressure] linear_solver = 'jacobi': the conjugate-gradient solve "
+                   "needs the symmetric pair pressure 'solenthaler2008'")
+        if solver == "iisph" and not out["pressure"]["clamp_negative"]:
+            v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
+                   "needs [pressure] clamp_negative = true with iisph")
     out["boundary_handling"] = v.section("[boundary_handling]",
                                          data.get("boundary_handling", {}),
                                          BOUNDARY_HANDLING_KEYS)
-    if (out["boundary_handling"]["pressure"] == "adami2012" and solver == "dfsph"
-            and not out["pressure"]["clamp_negative"]):
+    if out["boundary_handling"]["pressure"] == "adami2012" and cg:
         v.fail("[boundary_handling]", "pressure", "adami2012",
-               "needs [pressure] clamp_negative = true with dfsph: its conjugate-gradient solve "
-               "of clamp_negative = false takes Akinci's wall term only ('akinci2012')")
+               "needs [pressure] linear_solver = 'jacobi' with dfsph: its conjugate-gradient "
+               "solve takes Akinci's wall term only ('akinci2012')")
     out["output"] = v.section("[output]", data.get("output", {}), OUTPUT_KEYS)
 
     materials = data.get("materials")

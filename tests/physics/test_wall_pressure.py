@@ -57,7 +57,7 @@ def test_adami_wall_pressure_needs_the_jacobi_dfsph():
         Scene.from_dict(data, source="tank.toml")
     assert str(error.value).startswith(
         "tank.toml: [boundary_handling] pressure = 'adami2012': needs [pressure] "
-        "clamp_negative = true"), str(error.value)
+        "linear_solver = 'jacobi'"), str(error.value)
 
 
 @pytest.mark.parametrize("wall_pressure", ["akinci2012", "adami2012"])

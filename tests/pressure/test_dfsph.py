@@ -7,13 +7,13 @@ import numpy as np
 from multisph import Scene, Simulation
 
 
-def periodic_box(clamp: bool) -> Simulation:
+def periodic_box(clamp: bool, **pressure) -> Simulation:
     scene = Scene.from_dict({
         "simulation": {"dimension": 2, "particle_radius": 0.01, "gravity": [0.0, 0.0],
                        "periodic": [True, True], "domain_min": [0.0, 0.0],
                        "domain_max": [0.5, 0.5], "precision": "float64"},
         "pressure": {"solver": "dfsph", "clamp_negative": clamp, "max_iterations": 500,
-                     "warm_start": False},
+                     "warm_start": False, **pressure},
         "materials": [{"name": "water", "density": 1000.0}],
         "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.5, 0.5]}],
     })
@@ -70,3 +70,33 @@ def _jacobi_iterations(sim, dt):
             return iteration
         add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
     return 2000
+
+
+def test_linear_solver_follows_clamp_negative_unless_given():
+    """``clamp_negative = false`` without ``linear_solver`` selects conjugate gradients; an
+    explicit ``linear_solver = "jacobi"`` keeps the Jacobi update for unclamped sources."""
+    def pressure(**keys):
+        scene = Scene.from_dict({
+            "simulation": {"dimension": 2, "particle_radius": 0.01},
+            "pressure": {"solver": "dfsph", **keys},
+            "materials": [{"name": "water", "density": 1000.0}],
+            "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.1, 0.1]}],
+        })
+        return scene.settings["pressure"]["linear_solver"], Simulation(scene).solver
+
+    assert pressure()[0] == "jacobi"
+    assert pressure(clamp_negative=False)[0] == "cg"
+    assert pressure(clamp_negative=False, linear_solver="cg")[0] == "cg"
+    name, solver = pressure(clamp_negative=False, linear_solver="jacobi")
+    assert name == solver.linear_solver == "jacobi" and not solver.clamp_negative
+
+
+def test_unclamped_jacobi_is_the_jacobi_iteration():
+    """The explicit Jacobi choice runs DFSPH's update on both signs: it needs many more
+    iterations than CG on the smooth mode of :func:`periodic_box`."""
+    dt = 1e-3
+    sim = periodic_box(clamp=False, linear_solver="jacobi")
+    jacobi_iterations, _ = sim.solver._solve(sim, dt, use_density=False)
+    sim = periodic_box(clamp=False)
+    cg_iterations, _ = sim.solver._solve(sim, dt, use_density=False)
+    assert jacobi_iterations > 3 * cg_iterations, (jacobi_iterations, cg_iterations)
