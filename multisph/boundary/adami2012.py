@@ -44,6 +44,8 @@ lists in one serial loop (the lists are per fluid particle); the force pass is p
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba as nb
 import numpy as np
 
@@ -190,6 +192,17 @@ class Adami2012(WallPressure):
     """The wall pressure of Adami, Hu & Adams 2012 (eq. 27) in the mirrored pressure force."""
 
     name = "adami2012"
+
+    @classmethod
+    def check(cls, scene: dict) -> list[tuple[str, str, Any, str]]:
+        from multisph.pressure import PRESSURE_SOLVERS
+
+        solver = scene["pressure"]["solver"]
+        if PRESSURE_SOLVERS[solver].wall_pressure_unclamped or scene["pressure"]["clamp_negative"]:
+            return []
+        return [("boundary_handling", "pressure", cls.name,
+                 f"needs [pressure] clamp_negative = true with {solver}: its conjugate-gradient "
+                 "solve of clamp_negative = false takes Akinci's wall term only ('akinci2012')")]
 
     def __init__(self) -> None:
         self._applied = np.zeros(0)

@@ -10,8 +10,13 @@ from __future__ import annotations
 
 from multisph.multiphase.base import Formulation, SolverFields
 from multisph.multiphase.density_contrast import DensityContrast
+from multisph.multiphase.pair_pressure import HuAdams2006, PairPressure
 from multisph.multiphase.standard import Standard
 
-FORMULATIONS: dict[str, type[Formulation]] = {cls.name: cls for cls in (Standard, DensityContrast)}
+FORMULATIONS: dict[str, type[Formulation]] = {cls.name: cls for cls in (DensityContrast, Standard)}
+PAIR_PRESSURES: dict[str, type[PairPressure]] = {
+    cls.name: cls for cls in (PairPressure, HuAdams2006)
+}
 
-__all__ = ["FORMULATIONS", "Formulation", "SolverFields", "Standard", "DensityContrast"]
+__all__ = ["FORMULATIONS", "PAIR_PRESSURES", "DensityContrast", "Formulation", "HuAdams2006",
+           "PairPressure", "SolverFields", "Standard"]

@@ -37,6 +37,8 @@ class Formulation:
     """Provides the solver fields; computes the densities after each neighbour search."""
 
     name = "base"
+    # whether pairs may take Hu & Adams' density-weighted pressure (interface_pressure)
+    weighted_pairs = False
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings

@@ -40,6 +40,7 @@ class DensityContrast(Formulation):
     """w = V, rest = 1, scale = 1 / rho0."""
 
     name = "density_contrast"
+    weighted_pairs = True
 
     def neighbor_weights(self, sim) -> np.ndarray:
         self._weight = weight = sim.scratch("formulation_volume", sim.state.density)

@@ -12,6 +12,10 @@ class PressureSolver:
     """One time step of a pressure solver; see :class:`multisph.pressure.wcsph.WCSPH`."""
 
     name = "base"
+    # whether clamp_negative = false works with Hu & Adams' density-weighted pair pressure and
+    # with Adami's wall pressure (multisph.multiphase.pair_pressure, multisph.boundary.adami2012)
+    weighted_pairs_unclamped = True
+    wall_pressure_unclamped = True
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings

@@ -30,6 +30,28 @@ class DFSPH(PressureSolver):
     """Divergence-free SPH with warm starts and SPlisHSPlasH's error measures."""
 
     name = "dfsph"
+    scene_keys = {
+        "min_iterations": ("int", 2, (0, 10_000),
+                           "Fewest iterations of the constant-density solve."),
+        "max_iterations": ("int", 100, (1, 10_000), (
+            "Most iterations per solve. A solve that stops here above its tolerance is counted "
+            "in `log.csv` (`unconverged_solves`) and warned about.")),
+        "max_density_error": ("float", 0.05, "positive", (
+            "Tolerance of the constant-density solve: the mean compression in percent, measured "
+            "as SPlisHSPlasH measures it (an iteration checks the residual it starts from, then "
+            "applies its update).")),
+        "max_divergence_error": ("float", 0.1, "positive", (
+            "Tolerance of the divergence-free solve: the mean density change per step in "
+            "percent, measured the same way.")),
+        "divergence_solver": ("bool", True, None, "Run the divergence-free solve in every step."),
+        "warm_start": ("bool", True, None, "Start each solve from half the last step's stiffness."),
+        "relaxation": ("float", 1.0, (0.05, 1.0),
+                       "Relaxation factor of the Jacobi update (1: DFSPH's own update)."),
+    }
+    # clamp_negative = false solves with conjugate gradients, whose operator takes symmetric
+    # pair pressures and Akinci's wall term alone
+    weighted_pairs_unclamped = False
+    wall_pressure_unclamped = False
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)

@@ -71,6 +71,20 @@ class IISPH(DFSPH):
     equation, pressures clamped at zero, warm-started with half the last step's."""
 
     name = "iisph"
+    scene_keys = {
+        "min_iterations": ("int", 2, (0, 10_000), "Fewest iterations of the pressure solve."),
+        "max_iterations": ("int", 100, (1, 10_000), (
+            "Most iterations. A solve that stops here above its tolerance is counted in "
+            "`log.csv` (`unconverged_solves`) and warned about.")),
+        "max_density_error": ("float", 0.05, "positive",  # mean compression, percent
+                              "Tolerance: the mean compression in percent."),
+        "warm_start": ("bool", True, None,
+                       "Start from half the last step's pressures (Ihmsen et al. 2014, sec. 3.3)."),
+        "relaxation": ("float", 0.5, (0.05, 1.0),  # omega of the relaxed Jacobi iteration
+                       "omega of the relaxed Jacobi iteration (Ihmsen et al. 2014, eq. 13-14)."),
+    }
+    weighted_pairs_unclamped = False
+    wall_pressure_unclamped = True  # its unclamped path is Jacobi too
 
     def __init__(self, settings: dict) -> None:
         super().__init__({**settings, "relaxation": settings.get("relaxation") or 0.5})

@@ -3,6 +3,8 @@ flows", SCA 2007)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba as nb
 import numpy as np
 
@@ -41,6 +43,31 @@ class WCSPH(PressureSolver):
     """
 
     name = "wcsph"
+    scene_keys = {
+        # default 50000 Pa unless sound_speed is set
+        "stiffness": ("float", None, "positive", (
+            "One Tait B in Pa for every phase. Unset (and no `sound_speed`): 50000. Give "
+            "`stiffness` or `sound_speed`, not both.")),
+        "sound_speed": ("float", None, "positive", (
+            "One speed of sound c in m/s for every phase: B_i = rho0_i c^2 / gamma. Under "
+            "density contrast the step keeps dt <= 0.4 d / c with c = sqrt(gamma max B / "
+            "min rho0).")),
+        # Tait's gamma: 7 for water (Becker & Teschner 2007), 1 for a linear law; beyond 20
+        # (rho / rho0)^gamma overflows at the compressions a start can have
+        "exponent": ("float", 7.0, (1.0, 20.0),
+                     "The Tait exponent gamma of p = B ((rho / rho0)^gamma - 1)."),
+        "background_pressure": ("float", 0.0, "non-negative", (
+            "A constant pressure in Pa added in the momentum equation (it keeps particles "
+            "ordered under negative pressure); the output `pressure` is the Tait part.")),
+    }
+
+    @classmethod
+    def check(cls, scene: dict) -> list[tuple[str, str, Any, str]]:
+        p = scene["pressure"]
+        if p["stiffness"] is not None and p["sound_speed"] is not None:
+            return [("pressure", "sound_speed", p["sound_speed"],
+                     "give either stiffness (one Tait B for all phases) or sound_speed, not both")]
+        return []
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)

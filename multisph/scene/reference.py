@@ -3,32 +3,36 @@
     python -m multisph.scene.reference > docs/scenes.md
 
 The key tables of :mod:`multisph.scene.scene` (``SIMULATION_KEYS``, ``TIME_KEYS``, ...; each key
-is ``(kind, default, constraint)``) give every key's type, default and allowed values; this
-module adds a description of each key (:data:`DESCRIPTIONS`) and of each section
-(:data:`SECTION_NOTES`). The tables are read by name through :data:`TABLES`, so a key added to a
-table shows up here; ``tests/test_docs.py`` checks that it has a description and that
-docs/scenes.md is the current output.
+is ``(kind, default, constraint)``) and, for the sections that select plug-ins, the registries
+of :mod:`multisph.scene.methods` give every key's type, default and allowed values. A plug-in
+describes its own keys (the fourth entry of its ``scene_keys``), so a registered method is
+documented without editing this module; this module describes the other keys
+(:data:`DESCRIPTIONS`: the tables', and the plug-in sections' selectors and common keys) and
+each section (:data:`SECTION_NOTES`). ``tests/test_docs.py`` checks that every key has a
+description and that docs/scenes.md is the current output.
 """
 
 from __future__ import annotations
 
 import sys
 
+from multisph.scene import methods as _methods
 from multisph.scene import scene as _scene
 
-# (section, name of the key table in multisph.scene.scene). A table whose values are tables
-# holds one key table per value of the section's selector key (VARIANT_KEYS).
-TABLES: list[tuple[str, str]] = [
+# (section, name of the key table in multisph.scene.scene, or None for a section of plug-ins,
+# multisph.scene.methods.SECTIONS). A table whose values are tables holds one key table per
+# value of the section's selector key (VARIANT_KEYS), as does a section of plug-ins that take
+# their own keys each.
+TABLES: list[tuple[str, str | None]] = [
     ("simulation", "SIMULATION_KEYS"),
     ("time", "TIME_KEYS"),
-    ("pressure", "PRESSURE_COMMON"),
-    ("pressure", "PRESSURE_KEYS"),
-    ("multiphase", "MULTIPHASE_KEYS"),
-    ("viscosity", "VISCOSITY_KEYS"),
-    ("shifting", "SHIFTING_KEYS"),
-    ("boundary_handling", "BOUNDARY_HANDLING_KEYS"),
-    ("surface_tension", "SURFACE_TENSION_KEYS"),
-    ("interfacial_tension", "INTERFACIAL_TENSION_KEYS"),
+    ("pressure", None),
+    ("multiphase", None),
+    ("viscosity", None),
+    ("shifting", None),
+    ("boundary_handling", None),
+    ("surface_tension", None),
+    ("interfacial_tension", None),
     ("materials", "MATERIAL_KEYS"),
     ("interfaces", "INTERFACE_KEYS"),
     ("fluid_blocks", "BLOCK_KEYS"),
@@ -146,40 +150,6 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "surfaces). `false` for closed or periodic domains: DFSPH then solves with "
             "preconditioned conjugate gradients for both signs, IISPH drops its clamp p >= 0, "
             "WCSPH keeps negative Tait pressures."),
-        "dfsph.min_iterations": "Fewest iterations of the constant-density solve.",
-        "dfsph.max_iterations": (
-            "Most iterations per solve. A solve that stops here above its tolerance is counted "
-            "in `log.csv` (`unconverged_solves`) and warned about."),
-        "dfsph.max_density_error": (
-            "Tolerance of the constant-density solve: the mean compression in percent, measured "
-            "as SPlisHSPlasH measures it (an iteration checks the residual it starts from, then "
-            "applies its update)."),
-        "dfsph.max_divergence_error": (
-            "Tolerance of the divergence-free solve: the mean density change per step in "
-            "percent, measured the same way."),
-        "dfsph.divergence_solver": "Run the divergence-free solve in every step.",
-        "dfsph.warm_start": "Start each solve from half the last step's stiffness.",
-        "dfsph.relaxation": "Relaxation factor of the Jacobi update (1: DFSPH's own update).",
-        "iisph.min_iterations": "Fewest iterations of the pressure solve.",
-        "iisph.max_iterations": (
-            "Most iterations. A solve that stops here above its tolerance is counted in "
-            "`log.csv` (`unconverged_solves`) and warned about."),
-        "iisph.max_density_error": "Tolerance: the mean compression in percent.",
-        "iisph.warm_start": (
-            "Start from half the last step's pressures (Ihmsen et al. 2014, sec. 3.3)."),
-        "iisph.relaxation": (
-            "omega of the relaxed Jacobi iteration (Ihmsen et al. 2014, eq. 13-14)."),
-        "wcsph.stiffness": (
-            "One Tait B in Pa for every phase. Unset (and no `sound_speed`): 50000. Give "
-            "`stiffness` or `sound_speed`, not both."),
-        "wcsph.sound_speed": (
-            "One speed of sound c in m/s for every phase: B_i = rho0_i c^2 / gamma. Under "
-            "density contrast the step keeps dt <= 0.4 d / c with c = sqrt(gamma max B / "
-            "min rho0)."),
-        "wcsph.exponent": "The Tait exponent gamma of p = B ((rho / rho0)^gamma - 1).",
-        "wcsph.background_pressure": (
-            "A constant pressure in Pa added in the momentum equation (it keeps particles "
-            "ordered under negative pressure); the output `pressure` is the Tait part."),
     },
     "multiphase": {
         "formulation": (
@@ -200,18 +170,9 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "Walls in the morris1997 viscosity: `free_slip`, or `no_slip` (the wall velocity "
             "extrapolated as Morris et al. 1997, sec. 3.3, so it vanishes on the wall plane). "
             "The default of every boundary's `wall` (and of emitter walls)."),
-        "xsph_factor": "epsilon of the XSPH velocity smoothing.",
     },
     "shifting": {
         "method": "`none` or `lind2012`: dr = -A h |v| dt grad C (Lind et al. 2012, eq. 20-22).",
-        "coefficient": "A in the shift above.",
-        "max_shift": "Largest shift per step, in particle diameters.",
-        "free_surface_threshold": (
-            "Particles whose kernel sum rho / rho0 is below this are not shifted, so free "
-            "surfaces stay sharp."),
-        "velocity_correction": (
-            "Carry the velocity to the shifted position by a first-order Taylor step "
-            "(Lind et al. 2012, eq. 24)."),
     },
     "boundary_handling": {
         "method": "The boundary model: Akinci et al. 2012 boundary particles.",
@@ -426,11 +387,19 @@ def sections() -> dict[str, list[tuple[str | None, dict]]]:
     constraint)}). Variant tables (one per value of the section's selector) carry the value."""
     out: dict[str, list[tuple[str | None, dict]]] = {"": [(None, dict(TOP_LEVEL))]}
     for section, name in TABLES:
+        parts = out.setdefault(section, [])
+        if name is None:
+            spec = _methods.SECTIONS[section]
+            if spec.per_selection:
+                parts.append((None, {**spec.selector_keys(), **spec.common}))
+                parts.extend(spec.variants().items())
+            else:
+                parts.append((None, spec.keys()))
+            continue
         table = getattr(_scene, name, None)
         if table is None:
             raise LookupError(f"multisph.scene.scene has no key table {name!r}: update "
                               "multisph/scene/reference.py TABLES")
-        parts = out.setdefault(section, [])
         if table and all(isinstance(v, dict) for v in table.values()):
             parts.extend((variant, keys) for variant, keys in table.items())
         else:
@@ -438,8 +407,25 @@ def sections() -> dict[str, list[tuple[str | None, dict]]]:
     return out
 
 
+def _plugin_description(section: str, variant: str | None, key: str) -> str | None:
+    """The description the plug-in that owns ``key`` gives it (the selected ``variant``'s, in
+    a section of per-plug-in keys)."""
+    spec = _methods.SECTIONS.get(section)
+    if spec is None:
+        return None
+    for selector in spec.selectors.values():
+        for name, cls in selector.plugins().items():
+            if variant in (None, name) and key in _methods.key_descriptions(cls):
+                return _methods.key_descriptions(cls)[key]
+    return None
+
+
 def description(section: str, variant: str | None, key: str) -> str | None:
-    """A key's description: the variant's own (``"variant.key"``) before the section's."""
+    """A key's description: its plug-in's, else the variant's own (``"variant.key"``) before
+    the section's."""
+    own = _plugin_description(section, variant, key)
+    if own is not None:
+        return own
     notes = DESCRIPTIONS.get(section, {})
     if variant is not None and f"{variant}.{key}" in notes:
         return notes[f"{variant}.{key}"]
@@ -476,8 +462,8 @@ def render() -> str:
         "# Scene reference",
         "",
         "<!-- Generated by `python -m multisph.scene.reference > docs/scenes.md` from the key "
-        "tables of multisph/scene/scene.py and the descriptions in multisph/scene/reference.py; "
-        "edit those, not this file. -->",
+        "tables of multisph/scene/scene.py, the plug-ins' `scene_keys` and the descriptions in "
+        "multisph/scene/reference.py; edit those, not this file. -->",
         "",
         "A scene is a TOML file (or the same dict, for `Scene.from_dict`). Every section except "
         "[simulation] and [[materials]] is optional, and every key has its default unless it is "

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 
 from multisph.kernels import lattice_volume
+from multisph.scene.methods import SECTIONS as METHOD_SECTIONS
+from multisph.scene.methods import WALL_CONDITIONS, refusals
 
 
 class SceneError(ValueError):
@@ -32,6 +34,8 @@ MAX_MESH_BYTES = 1 << 30
 
 
 # Each key: (kind, default, constraint). kind in: int, float, bool, str, vector, bools, choice.
+# The sections that select plug-ins ([pressure], [viscosity], ...) take their keys from the
+# plug-ins' registries (multisph.scene.methods).
 _REQUIRED = object()
 
 SIMULATION_KEYS = {
@@ -57,61 +61,6 @@ TIME_KEYS = {
     "max_dt": ("float", 0.005, (1e-12, 1e3)),
     "dt": ("float", None, (1e-12, 1e3)),
 }
-PRESSURE_COMMON = {
-    "solver": ("choice", "dfsph", ("dfsph", "iisph", "wcsph")),
-    "clamp_negative": ("bool", True, None),
-}
-PRESSURE_KEYS = {
-    "dfsph": {
-        "min_iterations": ("int", 2, (0, 10_000)),
-        "max_iterations": ("int", 100, (1, 10_000)),
-        "max_density_error": ("float", 0.05, "positive"),
-        "max_divergence_error": ("float", 0.1, "positive"),
-        "divergence_solver": ("bool", True, None),
-        "warm_start": ("bool", True, None),
-        "relaxation": ("float", 1.0, (0.05, 1.0)),
-    },
-    "iisph": {
-        "min_iterations": ("int", 2, (0, 10_000)),
-        "max_iterations": ("int", 100, (1, 10_000)),
-        "max_density_error": ("float", 0.05, "positive"),  # mean compression, percent
-        "warm_start": ("bool", True, None),
-        "relaxation": ("float", 0.5, (0.05, 1.0)),  # omega of the relaxed Jacobi iteration
-    },
-    "wcsph": {
-        "stiffness": ("float", None, "positive"),  # default 50000 Pa unless sound_speed is set
-        "sound_speed": ("float", None, "positive"),
-        # Tait's gamma: 7 for water (Becker & Teschner 2007), 1 for a linear law; beyond 20
-        # (rho / rho0)^gamma overflows at the compressions a start can have
-        "exponent": ("float", 7.0, (1.0, 20.0)),
-        "background_pressure": ("float", 0.0, "non-negative"),
-    },
-}
-VISCOSITY_KEYS = {
-    "method": ("choice", "none", ("none", "xsph", "morris1997")),
-    "boundary": ("choice", "free_slip", ("free_slip", "no_slip")),
-    "xsph_factor": ("float", 0.05, (0.0, 1.0)),
-}
-BOUNDARY_HANDLING_KEYS = {
-    "method": ("choice", "akinci2012", ("akinci2012",)),
-    # the boundary particles' pressure in the fluid's pressure force: Akinci et al. 2012's
-    # term alone (wall rows at about twice the hydrostatic pressure), or with the wall pressure
-    # of Adami, Hu & Adams 2012 (eq. 27) mirrored into it (multisph.boundary.adami2012)
-    "pressure": ("choice", "akinci2012", ("akinci2012", "adami2012")),
-}
-SHIFTING_KEYS = {
-    "method": ("choice", "none", ("none", "lind2012")),
-    "coefficient": ("float", 2.0, "positive"),  # A of D = A h |v| dt (Lind et al. 2012)
-    "max_shift": ("float", 0.1, (0.0, 0.5)),  # per step, in particle diameters
-    "free_surface_threshold": ("float", 0.95, (0.0, 1.0)),  # rho / rho0 below: not shifted
-    "velocity_correction": ("bool", True, None),
-}
-MULTIPHASE_KEYS = {
-    "formulation": ("choice", "density_contrast", ("density_contrast", "standard")),
-    # the pair pressure of density contrast: p_i + p_j (Solenthaler & Pajarola 2008, eq. 6) or
-    # the density-weighted average of Hu & Adams 2006 (eq. 9)
-    "interface_pressure": ("choice", "solenthaler2008", ("solenthaler2008", "hu_adams2006")),
-}
 OUTPUT_KEYS = {
     # one frame per 1000 s up to a million per second: the frame schedule's tolerance is
     # 1e-9 frame periods, and a frame is written at most once per step
@@ -134,8 +83,6 @@ MATERIAL_KEYS = {
     "adhesion": ("float", 0.0, "non-negative"),
     "color": ("color", None, None),  # [r, g, b] in 0..1 for pictures
 }
-SURFACE_TENSION_KEYS = {"method": ("choice", "none", ("none", "akinci2013"))}
-INTERFACIAL_TENSION_KEYS = {"method": ("choice", "none", ("none", "morris2000"))}
 INTERFACE_KEYS = {
     "materials": ("names", _REQUIRED, 2),
     "tension": ("float", _REQUIRED, "non-negative"),  # N/m
@@ -162,7 +109,6 @@ BLOCK_KEYS = {
     "jitter": ("float", 0.0, (0.0, 0.5)),
     "seed": ("int", 0, (0, 2**31 - 1)),
 }
-WALL_CONDITIONS = ("free_slip", "no_slip")
 BOUNDARY_KEYS = {
     "box": {
         "min": ("vector", _REQUIRED, None),
@@ -608,6 +554,25 @@ def _wall_faces(v: _Validator, where: str, table: dict, wall: str, periodic) -> 
     return {face: table.get(face, wall) for i, face in enumerate(faces) if not periodic[i // 2]}
 
 
+def _method_section(v: _Validator, out: dict, data: dict, section: str) -> None:
+    """Validate a plug-in section into ``out[section]``, then the combinations its plug-ins
+    refuse with the sections validated before it."""
+    spec = METHOD_SECTIONS[section]
+    table = data.get(section, {})
+    where = f"[{section}]"
+    selected = None
+    if spec.per_selection:
+        # the selector first: the other keys allowed depend on it
+        head = {**spec.selector_keys(), **spec.common}
+        (selector,) = spec.selectors
+        selected = v.section(where, {k: table[k] for k in head if k in table}
+                             if isinstance(table, dict) else table, head)[selector]
+    out[section] = v.section(where, table, spec.keys(selected))
+    for refused in refusals(section, out):
+        name, key, value, reason = refused
+        v.fail(f"[{name}]", key, value, reason)
+
+
 def validate(data: dict, source: str) -> dict:
     """Check every key of a scene dict and fill defaults; raise :class:`SceneError`."""
     if not isinstance(data, dict):
@@ -670,34 +635,8 @@ def validate(data: dict, source: str) -> dict:
         raise SceneError(f"{source}: [time] dt is missing (required with mode = 'fixed')")
     if time["min_dt"] > time["max_dt"]:
         v.fail("[time]", "min_dt", time["min_dt"], f"must not exceed max_dt = {time['max_dt']}")
-    p_table = data.get("pressure", {})
-    solver = v.section("[pressure]", {k: p_table[k] for k in PRESSURE_COMMON if k in p_table}
-                       if isinstance(p_table, dict) else p_table, PRESSURE_COMMON)["solver"]
-    out["pressure"] = v.section("[pressure]", p_table, {**PRESSURE_COMMON,
-                                                         **PRESSURE_KEYS[solver]})
-    if solver == "wcsph" and None not in (out["pressure"]["stiffness"],
-                                          out["pressure"]["sound_speed"]):
-        v.fail("[pressure]", "sound_speed", out["pressure"]["sound_speed"],
-               "give either stiffness (one Tait B for all phases) or sound_speed, not both")
-    out["viscosity"] = v.section("[viscosity]", data.get("viscosity", {}), VISCOSITY_KEYS)
-    out["shifting"] = v.section("[shifting]", data.get("shifting", {}), SHIFTING_KEYS)
-    out["multiphase"] = v.section("[multiphase]", data.get("multiphase", {}), MULTIPHASE_KEYS)
-    if out["multiphase"]["interface_pressure"] == "hu_adams2006":
-        if out["multiphase"]["formulation"] != "density_contrast":
-            v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
-                   "applies to formulation = 'density_contrast' only")
-        if solver in ("dfsph", "iisph") and not out["pressure"]["clamp_negative"]:
-            v.fail("[multiphase]", "interface_pressure", "hu_adams2006",
-                   "needs [pressure] clamp_negative = true: the conjugate-gradient solve of "
-                   "clamp_negative = false needs the symmetric pair pressure 'solenthaler2008'")
-    out["boundary_handling"] = v.section("[boundary_handling]",
-                                         data.get("boundary_handling", {}),
-                                         BOUNDARY_HANDLING_KEYS)
-    if (out["boundary_handling"]["pressure"] == "adami2012" and solver == "dfsph"
-            and not out["pressure"]["clamp_negative"]):
-        v.fail("[boundary_handling]", "pressure", "adami2012",
-               "needs [pressure] clamp_negative = true with dfsph: its conjugate-gradient solve "
-               "of clamp_negative = false takes Akinci's wall term only ('akinci2012')")
+    for section in ("pressure", "viscosity", "shifting", "multiphase", "boundary_handling"):
+        _method_section(v, out, data, section)
     out["output"] = v.section("[output]", data.get("output", {}), OUTPUT_KEYS)
 
     materials = data.get("materials")
@@ -711,11 +650,8 @@ def validate(data: dict, source: str) -> dict:
             v.fail(f"[[materials]] #{i + 1}", "name", mat["name"], "must be unique")
         out["materials"].append(mat)
     names = [m["name"] for m in out["materials"]]
-    out["surface_tension"] = v.section("[surface_tension]", data.get("surface_tension", {}),
-                                       SURFACE_TENSION_KEYS)
-    out["interfacial_tension"] = v.section("[interfacial_tension]",
-                                           data.get("interfacial_tension", {}),
-                                           INTERFACIAL_TENSION_KEYS)
+    for section in ("surface_tension", "interfacial_tension"):
+        _method_section(v, out, data, section)
     out["interfaces"] = []
     for i, entry in enumerate(_array_of_tables(data, "interfaces", source)):
         where = f"[[interfaces]] #{i + 1}"

@@ -110,6 +110,18 @@ class Lind2012(ShiftingModel):
     particle diameters per step; ``velocity_correction`` carries v to the new position."""
 
     name = "lind2012"
+    scene_keys = {
+        "coefficient": ("float", 2.0, "positive",  # A of D = A h |v| dt
+                        "A in the shift above."),
+        "max_shift": ("float", 0.1, (0.0, 0.5),  # per step, in particle diameters
+                      "Largest shift per step, in particle diameters."),
+        "free_surface_threshold": ("float", 0.95, (0.0, 1.0), (
+            "Particles whose kernel sum rho / rho0 is below this are not shifted, so free "
+            "surfaces stay sharp.")),
+        "velocity_correction": ("bool", True, None, (
+            "Carry the velocity to the shifted position by a first-order Taylor step "
+            "(Lind et al. 2012, eq. 24).")),
+    }
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)

@@ -14,7 +14,7 @@ class NoViscosity(ViscosityModel):
 
 
 VISCOSITY_MODELS: dict[str, type[ViscosityModel]] = {
-    cls.name: cls for cls in (NoViscosity, Morris1997, XSPH)
+    cls.name: cls for cls in (NoViscosity, XSPH, Morris1997)
 }
 
 __all__ = ["VISCOSITY_MODELS", "ViscosityModel", "Morris1997", "XSPH", "NoViscosity"]

@@ -48,6 +48,8 @@ class XSPH(ViscosityModel):
     """
 
     name = "xsph"
+    scene_keys = {"xsph_factor": ("float", 0.05, (0.0, 1.0),
+                                  "epsilon of the XSPH velocity smoothing.")}
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)

@@ -1,0 +1,137 @@
+"""The scene sections that select plug-ins, and what the plug-ins declare for them.
+
+A section such as ``[viscosity]`` names a plug-in by a selector key (``method``); the allowed
+values are the names in the plug-in family's registry (``VISCOSITY_MODELS``). Every plug-in
+class may declare, as class attributes:
+
+``scene_keys``
+    its own keys in the section, ``{key: (kind, default, constraint, description)}`` with the
+    kinds and constraints of :mod:`multisph.scene.scene`'s key tables, e.g.
+    ``{"xsph_factor": ("float", 0.05, (0.0, 1.0), "epsilon of the XSPH smoothing.")}``;
+``check(scene) -> list[(section, key, value, reason)]``
+    a classmethod that refuses combinations with other sections' choices, given the settings
+    validated so far (this section and the ones before it);
+``particle_fields``
+    the per-particle arrays it needs (:class:`multisph.fields.ParticleField`).
+
+So adding a method is adding its module and registering its class: the validator, the scene
+reference and the particle state read it from the registry.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any
+
+Key = tuple  # (kind, default, constraint) in the validator's tables, plus a description here
+Refusal = tuple[str, str, Any, str]  # (section, key, value, reason)
+
+
+@dataclass(frozen=True)
+class Selector:
+    """A key whose values are the names of a registry (``"module:NAME"``, imported on use:
+    the plug-in modules import the scene module)."""
+
+    registry: str
+    default: str
+
+    def plugins(self) -> dict[str, Any]:
+        module, name = self.registry.split(":")
+        return getattr(importlib.import_module(module), name)
+
+    def key(self) -> Key:
+        return ("choice", self.default, tuple(self.plugins()))
+
+
+@dataclass(frozen=True)
+class MethodSection:
+    """One section of plug-in choices.
+
+    ``common``: keys of the section whatever is selected. With ``per_selection`` the section
+    takes the keys of the selected plug-in of its (single) selector and refuses the others'
+    (``[pressure]``); otherwise it takes every registered plug-in's keys, whichever is selected.
+    """
+
+    selectors: dict[str, Selector]
+    common: dict[str, Key] = field(default_factory=dict)
+    per_selection: bool = False
+
+    def selector_keys(self) -> dict[str, Key]:
+        return {name: selector.key() for name, selector in self.selectors.items()}
+
+    def variants(self) -> dict[str, dict[str, Key]]:
+        """Per plug-in name of the (single) selector, its own keys (``per_selection``)."""
+        (selector,) = self.selectors.values()
+        return {name: _own_keys(cls) for name, cls in selector.plugins().items()}
+
+    def keys(self, selected: str | None = None) -> dict[str, Key]:
+        """Every key of the section: with ``per_selection``, for the plug-in ``selected``."""
+        keys = {**self.selector_keys(), **self.common}
+        if self.per_selection:
+            return {**keys, **self.variants()[selected]}
+        for selector in self.selectors.values():
+            for cls in selector.plugins().values():
+                keys.update(_own_keys(cls))
+        return keys
+
+    def selected(self, values: dict) -> list[Any]:
+        """The plug-ins that the section's validated ``values`` select."""
+        return [selector.plugins()[values[name]] for name, selector in self.selectors.items()]
+
+
+def _own_keys(cls) -> dict[str, Key]:
+    return {key: decl[:3] for key, decl in getattr(cls, "scene_keys", {}).items()}
+
+
+def key_descriptions(cls) -> dict[str, str]:
+    """The descriptions a plug-in gives its keys (the fourth entry of ``scene_keys``)."""
+    return {key: decl[3] for key, decl in getattr(cls, "scene_keys", {}).items()
+            if len(decl) > 3}
+
+
+WALL_CONDITIONS = ("free_slip", "no_slip")
+
+SECTIONS: dict[str, MethodSection] = {
+    "pressure": MethodSection(
+        {"solver": Selector("multisph.pressure:PRESSURE_SOLVERS", "dfsph")},
+        {"clamp_negative": ("bool", True, None)},
+        per_selection=True),
+    "viscosity": MethodSection(
+        {"method": Selector("multisph.viscosity:VISCOSITY_MODELS", "none")},
+        {"boundary": ("choice", "free_slip", WALL_CONDITIONS)}),
+    "shifting": MethodSection({"method": Selector("multisph.shifting:SHIFTING_MODELS", "none")}),
+    "multiphase": MethodSection({
+        "formulation": Selector("multisph.multiphase:FORMULATIONS", "density_contrast"),
+        # the pair pressure of density contrast: p_i + p_j (Solenthaler & Pajarola 2008,
+        # eq. 6) or the density-weighted average of Hu & Adams 2006 (eq. 9)
+        "interface_pressure": Selector("multisph.multiphase:PAIR_PRESSURES", "solenthaler2008"),
+    }),
+    "boundary_handling": MethodSection({
+        "method": Selector("multisph.boundary:BOUNDARY_METHODS", "akinci2012"),
+        # the boundary particles' pressure in the fluid's pressure force: Akinci et al. 2012's
+        # term alone (wall rows at about twice the hydrostatic pressure), or with the wall
+        # pressure of Adami, Hu & Adams 2012 (eq. 27) mirrored into it
+        "pressure": Selector("multisph.boundary.adami2012:WALL_PRESSURES", "akinci2012"),
+    }),
+    "surface_tension": MethodSection(
+        {"method": Selector("multisph.tension:SURFACE_TENSION_MODELS", "none")}),
+    "interfacial_tension": MethodSection(
+        {"method": Selector("multisph.tension:INTERFACIAL_TENSION_MODELS", "none")}),
+}
+"""The plug-in sections of a scene, by section name."""
+
+
+def refusals(section: str, scene: dict) -> list[Refusal]:
+    """What the plug-ins selected in ``section`` refuse of the settings validated so far."""
+    out: list[Refusal] = []
+    for cls in SECTIONS[section].selected(scene[section]):
+        check = getattr(cls, "check", None)
+        if check is not None:
+            out += check(scene)
+    return out
+
+
+def selected_plugins(scene: dict) -> list[Any]:
+    """Every plug-in a validated scene selects, section by section."""
+    return [cls for name, section in SECTIONS.items() for cls in section.selected(scene[name])]
