@@ -167,7 +167,8 @@ class Estimate:
 def _state_bytes_per_particle(scene: Scene) -> float:
     one = np.zeros((1, scene.dim))
     state = ParticleState.create(one, one, np.ones(1), np.ones(1), np.zeros(1),
-                                 np.zeros(1, dtype=np.int32), dtype=scene.dtype)
+                                 np.zeros(1, dtype=np.int32), dtype=scene.dtype,
+                                 fields=scene.particle_fields(), settings=scene.settings)
     return float(state.nbytes())
 
 

@@ -90,7 +90,8 @@ class Simulation:
         fluid = scene.fluid_particles()
         self.state = ParticleState.create(
             fluid["position"], fluid["velocity"], fluid["mass"], fluid["rest_density"],
-            fluid["kinematic_viscosity"], fluid["material"], dtype=self.dtype)
+            fluid["kinematic_viscosity"], fluid["material"], dtype=self.dtype,
+            fields=scene.particle_fields(), settings=s)
         periodic = tuple(sim["periodic"])
         self.emitters = build_emitters(s, self.particle_diameter, self.particle_volume,
                                        self.dim)
@@ -283,7 +284,8 @@ class Simulation:
                 if position.shape[0] == 0:
                     continue
             new = ParticleState.create(position, velocity, emitter.mass, emitter.rest_density,
-                                       emitter.viscosity, emitter.material, self.dtype)
+                                       emitter.viscosity, emitter.material, self.dtype,
+                                       self.state.field_specs, self.scene.settings)
             new.particle_id += first_id
             self.state.append(new)
 
@@ -298,6 +300,7 @@ class Simulation:
         for name in ("pressure", "density_stiffness", "divergence_stiffness"):
             getattr(s, name)[index] = 0.0
         s.density[index] = s.rest_density[index]
+        s.initialise(index, self.scene.settings)  # the plug-ins' fields, as for new particles
 
     def _remove_escaped(self) -> None:
         pos = self.state.position
@@ -354,6 +357,7 @@ class Simulation:
             "pressure": s.pressure,
             "material": s.material,
             "particle_id": s.particle_id,
+            **s.frame_fields(),
         }
 
     def checkpoint_meta(self) -> dict:
@@ -362,7 +366,8 @@ class Simulation:
                 "emitters": [e.progress() for e in self.emitters]}
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
-        self.state = ParticleState.from_arrays(arrays)
+        self.state = ParticleState.from_arrays(arrays, self.state.field_specs,
+                                               self.scene.settings)
         self.time = float(meta["time"])
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])

@@ -24,6 +24,8 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any
 
+from multisph.fields import ParticleField, declared_fields
+
 Key = tuple  # (kind, default, constraint) in the validator's tables, plus a description here
 Refusal = tuple[str, str, Any, str]  # (section, key, value, reason)
 
@@ -135,3 +137,10 @@ def refusals(section: str, scene: dict) -> list[Refusal]:
 def selected_plugins(scene: dict) -> list[Any]:
     """Every plug-in a validated scene selects, section by section."""
     return [cls for name, section in SECTIONS.items() for cls in section.selected(scene[name])]
+
+
+def particle_fields(scene: dict) -> tuple[ParticleField, ...]:
+    """The per-particle fields the plug-ins of a validated scene declare."""
+    from multisph.state import ParticleState
+
+    return declared_fields(selected_plugins(scene), reserved=ParticleState.own_fields())

@@ -16,9 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from multisph.fields import ParticleField
 from multisph.kernels import lattice_volume
 from multisph.scene.methods import SECTIONS as METHOD_SECTIONS
-from multisph.scene.methods import WALL_CONDITIONS, refusals
+from multisph.scene.methods import WALL_CONDITIONS, particle_fields, refusals
 
 
 class SceneError(ValueError):
@@ -342,6 +343,10 @@ class Scene:
         sim = self.settings["simulation"]
         return lattice_volume(self.spacing, sim["support_factor"] * sim["particle_radius"],
                               sim["kernel"], self.dim)
+
+    def particle_fields(self) -> tuple[ParticleField, ...]:
+        """The per-particle arrays the scene's methods add to the particle state."""
+        return particle_fields(self.settings)
 
     def fluid_particles(self) -> dict[str, np.ndarray]:
         """Positions, velocities and per-particle material data of every fluid block."""
