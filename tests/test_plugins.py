@@ -1,6 +1,7 @@
-"""Per-particle fields declared by a plug-in: allocated, carried through sorting, removal,
-emission and reuse, checkpointed and restored bit for bit, and written to frames; and the
-plug-in's scene keys, choice and description come from its registration alone."""
+"""A plug-in registered from outside: its scene keys, choice, checks and description come from
+its registration alone; the per-particle fields it declares are allocated, carried through
+sorting, removal, emission and reuse, checkpointed and restored bit for bit, and written to
+frames."""
 
 from __future__ import annotations
 
@@ -76,6 +77,20 @@ def test_the_plugin_is_a_choice_with_its_keys_and_description(tracer):
         Scene.from_dict(scene(heating_rate=-1.0))
     assert reference.missing() == []
     assert "Kelvin per second." in reference.render()
+
+
+def test_the_plugins_check_refuses_combinations_in_the_validators_words(monkeypatch, tracer):
+    def check(cls, scene: dict) -> list:
+        if scene["pressure"]["solver"] == "wcsph":
+            return [("shifting", "method", cls.name, "needs an incompressible solver")]
+        return []
+
+    monkeypatch.setattr(Tracer, "check", classmethod(check), raising=False)
+    Scene.from_dict(scene())
+    with pytest.raises(SceneError) as error:
+        Scene.from_dict({**scene(), "pressure": {"solver": "wcsph"}}, source="t.toml")
+    assert str(error.value) == ("t.toml: [shifting] method = 'test_tracer': needs an "
+                                "incompressible solver")
 
 
 def test_fields_are_allocated_and_follow_their_particles(tracer):
