@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from multisph.scene import Scene, reference
+from multisph.scene import Scene, methods, reference
 from multisph.scene import scene as scene_module
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,6 +39,11 @@ def test_every_key_table_is_read():
               if name.isupper() and name.endswith(("_KEYS", "_COMMON"))}
     listed = {name for _, name in reference.TABLES}
     assert tables - listed == set(), "add these tables to multisph/scene/reference.py TABLES"
+
+
+def test_every_plugin_section_is_read():
+    listed = {section for section, name in reference.TABLES if name is None}
+    assert listed == set(methods.SECTIONS)
 
 
 def test_every_section_is_documented():
