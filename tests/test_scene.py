@@ -70,8 +70,7 @@ MULTIPHASE_BASE = {
      "'density_contrast' only"),
     ({"multiphase": {"interface_pressure": "hu_adams2006"},
       "pressure": {"solver": "dfsph", "clamp_negative": False}},
-     "[multiphase] interface_pressure = 'hu_adams2006': needs [pressure] linear_solver = "
-     "'jacobi'"),
+     "[multiphase] interface_pressure = 'hu_adams2006': needs [pressure] clamp_negative = true"),
     ({"multiphase": {"interface_pressure": "hu_adams2006"},
       "pressure": {"solver": "iisph", "clamp_negative": False}},
      "[multiphase] interface_pressure = 'hu_adams2006': needs [pressure] clamp_negative = true"),

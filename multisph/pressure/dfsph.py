@@ -11,7 +11,8 @@ step ``max_divergence_error``, each measured, as there, on the residual an itera
 ``linear_solver`` picks the iteration of both solves: ``"jacobi"``, DFSPH's own update, or
 ``"cg"``, preconditioned conjugate gradients (:mod:`multisph.pressure.conjugate_gradient`) on
 the same equations for sources of both signs, for closed and periodic domains where nothing is
-clamped. The scene sets it to ``"cg"`` when it is not given and ``clamp_negative = false``.
+clamped. ``"auto"``, the default, is ``"cg"`` where ``clamp_negative = false``
+(:func:`linear_solver`).
 
 With the divergence solver and warm starts on (the defaults), the factor alpha_i is computed in
 the divergence solve's warm-start pass instead of a pass of its own: after :meth:`prepare`,
@@ -20,17 +21,67 @@ the divergence solve's warm-start pass instead of a pass of its own: after :meth
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from multisph.pressure.base import PressureSolver
 from multisph.pressure.conjugate_gradient import solve_conjugate_gradient
 from multisph.pressure.passes import dfsph_jacobi_update, pressure_passes
 
+LINEAR_SOLVERS = ("jacobi", "cg")
+
+
+def linear_solver(settings: dict) -> str:
+    """The ``[pressure] linear_solver`` of DFSPH settings; ``"auto"`` (the default): conjugate
+    gradients for unclamped sources (a linear problem), Jacobi for clamped ones."""
+    chosen = settings.get("linear_solver", "auto")
+    if chosen == "auto":
+        return "jacobi" if settings.get("clamp_negative", True) else "cg"
+    return chosen
+
 
 class DFSPH(PressureSolver):
     """Divergence-free SPH with warm starts and SPlisHSPlasH's error measures."""
 
     name = "dfsph"
+    scene_keys = {
+        "min_iterations": ("int", 2, (0, 10_000),
+                           "Fewest iterations of the constant-density solve."),
+        "max_iterations": ("int", 100, (1, 10_000), (
+            "Most iterations per solve. A solve that stops here above its tolerance is counted "
+            "in `log.csv` (`unconverged_solves`) and warned about.")),
+        "max_density_error": ("float", 0.05, "positive", (
+            "Tolerance of the constant-density solve: the mean compression in percent, measured "
+            "as SPlisHSPlasH measures it (an iteration checks the residual it starts from, then "
+            "applies its update).")),
+        "max_divergence_error": ("float", 0.1, "positive", (
+            "Tolerance of the divergence-free solve: the mean density change per step in "
+            "percent, measured the same way.")),
+        "divergence_solver": ("bool", True, None, "Run the divergence-free solve in every step."),
+        "warm_start": ("bool", True, None, "Start each solve from half the last step's stiffness."),
+        "relaxation": ("float", 1.0, (0.05, 1.0),
+                       "Relaxation factor of the Jacobi update (1: DFSPH's own update)."),
+        "linear_solver": ("choice", "auto", ("auto", *LINEAR_SOLVERS), (
+            "The iteration of both solves: `jacobi`, DFSPH's own update (Bender & Koschier "
+            "2017), or `cg`, conjugate gradients preconditioned with the DFSPH factor, for "
+            "sources of both signs (needs `clamp_negative = false`); `auto`: `cg` with "
+            "`clamp_negative = false`, else `jacobi`. Unclamped Jacobi converges slowly on "
+            "smooth pressure modes (a vortex, a closed box).")),
+    }
+    # unclamped, the solves run conjugate gradients (unless linear_solver = "jacobi"), whose
+    # operator takes symmetric pair pressures and Akinci's wall term alone
+    weighted_pairs_unclamped = False
+    wall_pressure_unclamped = False
+
+    @classmethod
+    def check(cls, scene: dict) -> list[tuple[str, str, Any, str]]:
+        p = scene["pressure"]
+        if p.get("linear_solver") == "cg" and p["clamp_negative"]:
+            return [("pressure", "linear_solver", "cg",
+                     "needs clamp_negative = false (conjugate gradients solve the linear "
+                     "equations of unclamped sources)")]
+        return []
 
     def __init__(self, settings: dict) -> None:
         super().__init__(settings)
@@ -42,7 +93,7 @@ class DFSPH(PressureSolver):
         self.warm_start = bool(settings.get("warm_start", True))
         # omega of the Jacobi update: 1 as in SPlisHSPlasH; < 1 damps it (IISPH uses 0.5)
         self.relaxation = float(settings.get("relaxation") or 1.0)
-        self.linear_solver = settings.get("linear_solver", "jacobi")
+        self.linear_solver = linear_solver(settings)
         self._factor_pending = False  # alpha still to be computed by the divergence warm start
 
     def prepare(self, sim) -> None:

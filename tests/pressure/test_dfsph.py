@@ -75,20 +75,19 @@ def _jacobi_iterations(sim, dt):
 def test_linear_solver_follows_clamp_negative_unless_given():
     """``clamp_negative = false`` without ``linear_solver`` selects conjugate gradients; an
     explicit ``linear_solver = "jacobi"`` keeps the Jacobi update for unclamped sources."""
-    def pressure(**keys):
-        scene = Scene.from_dict({
+    def solver(**keys):
+        return Simulation(Scene.from_dict({
             "simulation": {"dimension": 2, "particle_radius": 0.01},
             "pressure": {"solver": "dfsph", **keys},
             "materials": [{"name": "water", "density": 1000.0}],
             "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.1, 0.1]}],
-        })
-        return scene.settings["pressure"]["linear_solver"], Simulation(scene).solver
+        })).solver
 
-    assert pressure()[0] == "jacobi"
-    assert pressure(clamp_negative=False)[0] == "cg"
-    assert pressure(clamp_negative=False, linear_solver="cg")[0] == "cg"
-    name, solver = pressure(clamp_negative=False, linear_solver="jacobi")
-    assert name == solver.linear_solver == "jacobi" and not solver.clamp_negative
+    assert solver().linear_solver == "jacobi"
+    assert solver(clamp_negative=False).linear_solver == "cg"
+    assert solver(clamp_negative=False, linear_solver="cg").linear_solver == "cg"
+    unclamped = solver(clamp_negative=False, linear_solver="jacobi")
+    assert unclamped.linear_solver == "jacobi" and not unclamped.clamp_negative
 
 
 def test_unclamped_jacobi_is_the_jacobi_iteration():
