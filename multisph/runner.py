@@ -311,9 +311,8 @@ def check_time_step(sim: Simulation, end_time: float, until_given: bool = False)
     scene = sim.scene
     s = scene.settings
     source = scene.source
-    limits = [(sim.viscosity.time_step_limit(sim), "viscosity"),
-              (sim.solver.time_step_limit(sim), "pressure")]
-    limits += [(model.time_step_limit(sim), "tension") for model in sim.tension]
+    limits = [(sim.solver.time_step_limit(sim), "pressure")]
+    limits += [(effect.time_step_limit(sim), effect.kind) for effect in sim.effects]
     limit, kind = min(limits, key=lambda item: item[0])
     if not limit > 0.0:
         limit = 0.0

@@ -1,8 +1,8 @@
 """The simulation: one particle state, one pressure solver, plug-in effects, one clock.
 
-A step is owned by the pressure solver (:mod:`multisph.pressure`); this class provides the
-pieces the solvers call: neighbour search, density, non-pressure accelerations, the adaptive
-time step and the position update (symplectic Euler, tutorial eq. 15-16).
+The order of a step is :meth:`multisph.pressure.base.PressureSolver.step`; this class provides
+the pieces it calls: neighbour search, density, the effects' hooks (:mod:`multisph.effects`),
+the adaptive time step and the position update (symplectic Euler, tutorial eq. 15-16).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 
 from multisph.boundary import build_boundary, sample_boundaries
 from multisph.boundary.adami2012 import WALL_PRESSURES
+from multisph.effects import Effect
 from multisph.emitters import build_emitters
 from multisph.integrator import (
     add_to_velocity,
@@ -129,6 +130,9 @@ class Simulation:
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
         self.tension = build_tension_models(s)
         self.shifting = SHIFTING_MODELS[s["shifting"]["method"]](s["shifting"])
+        # the non-pressure effects; their order is the order of their sums into the
+        # accelerations and velocities, so a new model is appended here
+        self.effects: list[Effect] = [self.viscosity, *self.tension, self.shifting]
         self._block_count = self.state.count  # ids 0..n-1; emitted particles follow
 
         self.time = 0.0
@@ -224,11 +228,15 @@ class Simulation:
 
     # -------------------------------------------------------------- the step
     def non_pressure_acceleration(self) -> None:
-        """a = g + viscosity + surface and interfacial tension."""
+        """a = g + the accelerations of the effects (viscosity, tension, adhesion...)."""
         self.state.acceleration[:] = self.gravity
-        self.viscosity.add_acceleration(self)
-        for model in self.tension:
-            model.add_acceleration(self)
+        for effect in self.effects:
+            effect.accelerate(self)
+
+    def correct_velocities(self) -> None:
+        """The effects' velocity corrections after the pressure solve (XSPH)."""
+        for effect in self.effects:
+            effect.correct_velocity(self)
 
     def choose_time_step(self) -> float:
         """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits."""
@@ -241,8 +249,8 @@ class Simulation:
             if vmax > 0.0:
                 dt = self.cfl_factor * 0.4 * self.particle_diameter / vmax
             dt = float(np.clip(dt, self.min_dt, self.max_dt))
-        limit = min(self.viscosity.time_step_limit(self), self.solver.time_step_limit(self),
-                    *(model.time_step_limit(self) for model in self.tension))
+        limit = min(self.solver.time_step_limit(self),
+                    *(effect.time_step_limit(self) for effect in self.effects))
         self.dt = min(dt, limit)
         return self.dt
 
@@ -250,10 +258,11 @@ class Simulation:
         add_to_velocity(self.state.velocity, self.state.acceleration, self.dtype(dt))
 
     def advance_positions(self, dt: float) -> None:
-        """x += dt v (after the particle shift, if any); remove particles that left the domain;
-        new neighbours for the next step."""
+        """x += dt v (after the effects' position corrections: particle shifting); remove
+        particles that left the domain; new neighbours for the next step."""
         with self.timer("other"):
-            self.shifting.shift(self, dt)
+            for effect in self.effects:
+                effect.correct_positions(self, dt)
             integrate_positions(self.state.position, self.state.velocity, self.dtype(dt),
                                 self.wrap_lower, self.period)
             self._remove_escaped()

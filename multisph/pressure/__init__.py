@@ -1,8 +1,9 @@
 """Pressure solvers, selected by ``[pressure] solver`` in the scene.
 
-Each solver owns the order of operations of one time step, as in SPlisHSPlasH's ``TimeStep``
-classes. To add one (PCISPH), copy ``wcsph.py`` or ``iisph.py``, implement ``step`` and register
-it here.
+Every solver runs the step of :meth:`multisph.pressure.base.PressureSolver.step` and fills in
+its hooks (``solve_divergence``, ``explicit_pressure``, ``solve_pressure``). To add one
+(PCISPH), subclass :class:`~multisph.pressure.base.PressureSolver`, implement the hooks it
+needs and register it here; a non-pressure model is an effect instead (:mod:`multisph.effects`).
 """
 
 from __future__ import annotations

@@ -9,7 +9,16 @@ if TYPE_CHECKING:
 
 
 class PressureSolver:
-    """One time step of a pressure solver; see :class:`multisph.pressure.wcsph.WCSPH`."""
+    """The time step of every solver, with the hooks in which the solvers differ.
+
+    :meth:`step` is the skeleton (Koschier et al. 2019, tutorial sec. 3, as SPlisHSPlasH's
+    ``TimeStep`` classes): :meth:`solve_divergence` on the current velocities, the
+    non-pressure accelerations of the simulation's effects, :meth:`explicit_pressure` into
+    the accelerations, the time step, v += dt a, :meth:`solve_pressure` on the predicted
+    velocities, the effects' velocity corrections and the position update. A solver overrides
+    the hooks it needs; the neighbour search and densities of the next step follow from
+    :meth:`prepare`.
+    """
 
     name = "base"
     # whether clamp_negative = false works with Hu & Adams' density-weighted pair pressure and
@@ -27,7 +36,37 @@ class PressureSolver:
 
     def step(self, sim: Simulation) -> dict:
         """Advance ``sim`` by one time step; return per-step figures (iterations...)."""
-        raise NotImplementedError
+        divergence_iterations = self.solve_divergence(sim)
+        with sim.timer("other"):
+            sim.non_pressure_acceleration()
+        with sim.timer("pressure"):
+            self.explicit_pressure(sim)
+        with sim.timer("other"):
+            dt = sim.choose_time_step()
+            sim.add_acceleration(dt)
+        with sim.timer("pressure"):
+            figures = self.solve_pressure(sim, dt)
+        with sim.timer("other"):
+            sim.correct_velocities()
+        sim.advance_positions(dt)
+        return {"pressure_iterations": 0, "divergence_iterations": divergence_iterations,
+                **figures}
+
+    def solve_divergence(self, sim: Simulation) -> int:
+        """Before the non-pressure forces: make the current velocities divergence-free (DFSPH);
+        returns the iterations."""
+        return 0
+
+    def explicit_pressure(self, sim: Simulation) -> None:  # noqa: B027
+        """Add the pressure acceleration of the current state to ``sim.state.acceleration``
+        (explicit solvers: WCSPH), before the time step is chosen, so that the CFL condition
+        sees it."""
+
+    def solve_pressure(self, sim: Simulation, dt: float) -> dict:
+        """After v += dt a: correct the velocities of the step dt with the pressure of an
+        implicit solve (DFSPH, IISPH) and set ``sim.state.pressure``; returns the solve's
+        figures (``pressure_iterations``, ``density_error``, ``converged``)."""
+        return {}
 
     def time_step_limit(self, sim: Simulation) -> float:
         return float("inf")

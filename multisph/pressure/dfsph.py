@@ -21,13 +21,16 @@ the divergence solve's warm-start pass instead of a pass of its own: after :meth
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from multisph.pressure.base import PressureSolver
 from multisph.pressure.conjugate_gradient import solve_conjugate_gradient
 from multisph.pressure.passes import dfsph_jacobi_update, pressure_passes
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 LINEAR_SOLVERS = ("jacobi", "cg")
 
@@ -156,30 +159,26 @@ class DFSPH(PressureSolver):
             if converged or iterations >= self.max_iterations:
                 return iterations, error
 
-    def step(self, sim) -> dict:
+    def solve_divergence(self, sim: Simulation) -> int:
+        """The divergence-free solve on the velocities of the last step's dt (Bender &
+        Koschier 2017, alg. 2), or no divergence stiffness when it is off."""
+        if not self.divergence_solver:
+            sim.state.divergence_stiffness[:] = 0.0
+            return 0
+        with sim.timer("divergence"):
+            iterations, _ = self._solve(sim, sim.dt, use_density=False)
+        return iterations
+
+    def solve_pressure(self, sim: Simulation, dt: float) -> dict:
+        """The constant-density solve; p = (k_density + k_divergence) rho^2."""
         s = sim.state
-        divergence_iterations = 0
-        if self.divergence_solver:
-            with sim.timer("divergence"):
-                divergence_iterations, _ = self._solve(sim, sim.dt, use_density=False)
-        else:
-            s.divergence_stiffness[:] = 0.0
-        with sim.timer("other"):
-            sim.non_pressure_acceleration()
-            dt = sim.choose_time_step()
-            sim.add_acceleration(dt)
-        with sim.timer("pressure"):
-            pressure_iterations, error = self._solve(sim, dt, use_density=True)
-            # p = k rho^2 in the formulation's density (the relative density for density contrast)
-            np.add(s.density_stiffness, s.divergence_stiffness, out=s.pressure)
-            s.pressure *= sim.fields.density
-            s.pressure *= sim.fields.density
-        with sim.timer("other"):
-            sim.viscosity.correct_velocity(sim)
-        sim.advance_positions(dt)
+        iterations, error = self._solve(sim, dt, use_density=True)
+        # p = k rho^2 in the formulation's density (the relative density for density contrast)
+        np.add(s.density_stiffness, s.divergence_stiffness, out=s.pressure)
+        s.pressure *= sim.fields.density
+        s.pressure *= sim.fields.density
         return {
-            "pressure_iterations": pressure_iterations,
-            "divergence_iterations": divergence_iterations,
+            "pressure_iterations": iterations,
             "density_error": error,
             # False: the density solve stopped at max_iterations above its tolerance
             "converged": error <= self.max_density_error,

@@ -29,12 +29,17 @@ contrast formulation like DFSPH.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba as nb
 
 from multisph.density import particle_density_change
 from multisph.kernels import FASTMATH
 from multisph.pressure.dfsph import DFSPH
 from multisph.pressure.passes import pressure_passes
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -91,8 +96,11 @@ class IISPH(DFSPH):
     def __init__(self, settings: dict) -> None:
         super().__init__({**settings, "relaxation": settings.get("relaxation") or 0.5})
         self.divergence_solver = False
+        self.linear_solver = "jacobi"
 
-    def _solve_pressure(self, sim, dt: float) -> tuple[int, float]:
+    def _iterate(self, sim: Simulation, dt: float) -> tuple[int, float]:
+        """Relaxed Jacobi sweeps from the warm start until the mean compression is within
+        tolerance; returns (iterations, error)."""
         s, f = sim.state, sim.fields
         pairs = sim.pair_arrays()
         accelerate = pressure_passes(f).accelerate
@@ -118,21 +126,14 @@ class IISPH(DFSPH):
             if converged or iterations >= self.max_iterations:
                 return iterations, error
 
-    def step(self, sim) -> dict:
+    def solve_pressure(self, sim: Simulation, dt: float) -> dict:
+        """The pressure Poisson equation of the predicted velocities v* = v + dt a_nonpressure;
+        p = k rho^2."""
         s = sim.state
-        s.divergence_stiffness[:] = 0.0
-        with sim.timer("other"):
-            sim.non_pressure_acceleration()
-            dt = sim.choose_time_step()
-            sim.add_acceleration(dt)  # v* = v + dt a_nonpressure
-        with sim.timer("pressure"):
-            iterations, error = self._solve_pressure(sim, dt)
-            # p = k rho^2 in the formulation's density
-            s.pressure[:] = s.density_stiffness
-            s.pressure *= sim.fields.density
-            s.pressure *= sim.fields.density
-        with sim.timer("other"):
-            sim.viscosity.correct_velocity(sim)
-        sim.advance_positions(dt)
-        return {"pressure_iterations": iterations, "divergence_iterations": 0,
-                "density_error": error, "converged": error <= self.max_density_error}
+        iterations, error = self._iterate(sim, dt)
+        # p = k rho^2 in the formulation's density
+        s.pressure[:] = s.density_stiffness
+        s.pressure *= sim.fields.density
+        s.pressure *= sim.fields.density
+        return {"pressure_iterations": iterations, "density_error": error,
+                "converged": error <= self.max_density_error}

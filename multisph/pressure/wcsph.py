@@ -137,19 +137,10 @@ class WCSPH(PressureSolver):
         """Acoustic CFL condition dt <= 0.4 d / c (Monaghan 1992), d the particle diameter."""
         return sim.cfl_factor * 0.4 * sim.particle_diameter / self.sound_speed(sim)
 
-    def step(self, sim) -> dict:
-        s = sim.state
-        with sim.timer("other"):
-            sim.non_pressure_acceleration()
-        with sim.timer("pressure"):
-            f = sim.fields
-            pressure_passes(f).accelerate(self._p_over_rho2, f.weight, f.rest, f.scale,
-                                          *sim.pair_arrays(), 1.0, s.acceleration)
-            sim.wall_pressure.start(sim, self._p_over_rho2, 1.0, s.acceleration,
-                                    hydrostatic=True)
-        with sim.timer("other"):
-            dt = sim.choose_time_step()
-            sim.add_acceleration(dt)
-            sim.viscosity.correct_velocity(sim)
-        sim.advance_positions(dt)
-        return {"pressure_iterations": 0, "divergence_iterations": 0}
+    def explicit_pressure(self, sim: Simulation) -> None:
+        """The Tait pressure of :meth:`prepare` as an acceleration (and the wall pressures)."""
+        f = sim.fields
+        pressure_passes(f).accelerate(self._p_over_rho2, f.weight, f.rest, f.scale,
+                                      *sim.pair_arrays(), 1.0, sim.state.acceleration)
+        sim.wall_pressure.start(sim, self._p_over_rho2, 1.0, sim.state.acceleration,
+                                hydrostatic=True)

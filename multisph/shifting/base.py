@@ -2,26 +2,21 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from multisph.simulation import Simulation
+from multisph.effects import Effect
 
 
-class ShiftingModel:
-    """Moves particles off the flow's path lines to keep their distribution regular.
-
-    ``shift`` runs in the position update, before x += dt v, on the neighbour lists of the step
-    that just ended; it may correct the velocities to the shifted positions.
+class ShiftingModel(Effect):
+    """Moves particles off the flow's path lines to keep their distribution regular: an
+    :class:`~multisph.effects.Effect` whose ``correct_positions`` runs in the position update,
+    before x += dt v, on the neighbour lists of the step that just ended; it may correct the
+    velocities to the shifted positions.
     """
 
     name = "base"
+    kind = "shifting"
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-
-    def shift(self, sim: Simulation, dt: float) -> None:  # noqa: B027
-        pass
 
 
 class NoShifting(ShiftingModel):

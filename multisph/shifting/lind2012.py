@@ -24,11 +24,16 @@ Two choices the papers leave open, made here:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba as nb
 import numpy as np
 
 from multisph.kernels import FASTMATH
 from multisph.shifting.base import ShiftingModel
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -130,7 +135,7 @@ class Lind2012(ShiftingModel):
         self.threshold = float(settings.get("free_surface_threshold", 0.95))
         self.velocity_correction = bool(settings.get("velocity_correction", True))
 
-    def shift(self, sim, dt: float) -> None:
+    def correct_positions(self, sim: Simulation, dt: float) -> None:
         s, f = sim.state, sim.fields
         delta = sim.scratch("shift", s.position)
         change = sim.scratch("shift_velocity", s.velocity)

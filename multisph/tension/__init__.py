@@ -7,7 +7,7 @@ coefficients are per material (``surface_tension``) and per pair of materials
 
 from __future__ import annotations
 
-from multisph.tension.akinci2013 import Akinci2013
+from multisph.tension.akinci2013 import Akinci2013, Akinci2013Adhesion
 from multisph.tension.base import TensionModel
 from multisph.tension.morris2000 import Morris2000
 
@@ -15,16 +15,23 @@ SURFACE_TENSION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel,
                                                           Akinci2013.name: Akinci2013}
 INTERFACIAL_TENSION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel,
                                                               Morris2000.name: Morris2000}
+# the adhesion to walls that comes with each surface tension model
+ADHESION_MODELS: dict[str, type[TensionModel]] = {"none": TensionModel,
+                                                  Akinci2013.name: Akinci2013Adhesion}
 
 
 def build_tension_models(settings: dict) -> list[TensionModel]:
-    """The active tension models of a scene."""
+    """The active tension models of a scene, in the order their accelerations add up:
+    surface tension, adhesion, interfacial tension."""
+    surface = settings["surface_tension"]["method"]
     models = [
-        SURFACE_TENSION_MODELS[settings["surface_tension"]["method"]](settings),
+        SURFACE_TENSION_MODELS[surface](settings),
+        ADHESION_MODELS[surface](settings),
         INTERFACIAL_TENSION_MODELS[settings["interfacial_tension"]["method"]](settings),
     ]
     return [m for m in models if m.active]
 
 
-__all__ = ["INTERFACIAL_TENSION_MODELS", "SURFACE_TENSION_MODELS", "Akinci2013", "Morris2000",
-           "TensionModel", "build_tension_models"]
+__all__ = ["ADHESION_MODELS", "INTERFACIAL_TENSION_MODELS", "SURFACE_TENSION_MODELS",
+           "Akinci2013", "Akinci2013Adhesion", "Morris2000", "TensionModel",
+           "build_tension_models"]

@@ -54,6 +54,7 @@ Decisions of this implementation:
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numba as nb
 import numpy as np
@@ -61,6 +62,9 @@ import numpy as np
 from multisph.geometry import separation
 from multisph.kernels import FASTMATH
 from multisph.tension.base import TensionModel
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 COHESION_2D = 25280.0 / 627.0  # C(r) = COHESION_2D / (pi h^8) * shape(r) in 2D
 COHESION_3D = 32.0  # C(r) = 32 / (pi h^9) * shape(r) in 3D (Akinci et al. 2013)
@@ -214,8 +218,8 @@ def cohesion_normalisation(h: float, dim: int) -> float:
 
 
 class Akinci2013(TensionModel):
-    """Cohesion and curvature forces with the per-material coefficient gamma, and adhesion
-    to walls with the per-material coefficient beta (``adhesion``)."""
+    """Cohesion and curvature forces with the per-material coefficient gamma
+    (``surface_tension``); adhesion to walls is :class:`Akinci2013Adhesion`."""
 
     name = "akinci2013"
 
@@ -223,30 +227,47 @@ class Akinci2013(TensionModel):
         super().__init__(scene_settings)
         self.gamma = np.array([float(m.get("surface_tension", 0.0))
                                for m in scene_settings["materials"]])
-        self.beta = np.array([float(m.get("adhesion", 0.0))
-                              for m in scene_settings["materials"]])
         self.normal: np.ndarray | None = None
 
     @property
     def active(self) -> bool:
-        return bool(np.any(self.gamma > 0.0) or np.any(self.beta > 0.0))
+        return bool(np.any(self.gamma > 0.0))
 
-    def add_acceleration(self, sim) -> None:
+    def accelerate(self, sim: Simulation) -> None:
         s, fl = sim.state, sim.fluid_neighbors
         h = sim.support_radius
         gamma = self.gamma.astype(s.density.dtype)
         normal = sim.scratch("akinci_normal", s.acceleration)
         akinci_normals(s.mass, s.density, s.material, gamma, fl.start, fl.end, fl.index,
-                       fl.gradient, h,
-                       normal)
+                       fl.gradient, h, normal)
         akinci_acceleration(s.position, s.mass, s.density, s.rest_density, s.material, gamma,
-                            normal, fl.start, fl.end, fl.index, h, cohesion_normalisation(h,
-                            sim.dim),
-                            sim.period, s.acceleration)
+                            normal, fl.start, fl.end, fl.index, h,
+                            cohesion_normalisation(h, sim.dim), sim.period, s.acceleration)
         self.normal = normal
-        b, bl = sim.boundary, sim.boundary_neighbors
-        if np.any(self.beta > 0.0) and b.position.shape[0]:
-            akinci_adhesion(s.position, s.rest_density, s.material,
-                            self.beta.astype(s.density.dtype), b.position, b.volume, bl.start,
-                            bl.end, bl.index, h, adhesion_normalisation(h, sim.dim), sim.period,
-                            s.acceleration)
+
+
+class Akinci2013Adhesion(TensionModel):
+    """Adhesion to walls (Akinci et al. 2013, eq. 6-7) with the per-material coefficient beta
+    (``adhesion``), selected with the surface tension of ``[surface_tension] method =
+    "akinci2013"``."""
+
+    name = "akinci2013"
+
+    def __init__(self, scene_settings: dict) -> None:
+        super().__init__(scene_settings)
+        self.beta = np.array([float(m.get("adhesion", 0.0))
+                              for m in scene_settings["materials"]])
+
+    @property
+    def active(self) -> bool:
+        return bool(np.any(self.beta > 0.0))
+
+    def accelerate(self, sim: Simulation) -> None:
+        s, b, bl = sim.state, sim.boundary, sim.boundary_neighbors
+        if not b.position.shape[0]:
+            return
+        h = sim.support_radius
+        akinci_adhesion(s.position, s.rest_density, s.material,
+                        self.beta.astype(s.density.dtype), b.position, b.volume, bl.start,
+                        bl.end, bl.index, h, adhesion_normalisation(h, sim.dim), sim.period,
+                        s.acceleration)

@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from multisph.simulation import Simulation
+from multisph.effects import Effect
 
 
-class TensionModel:
-    """Adds tension accelerations with the other non-pressure forces.
+class TensionModel(Effect):
+    """Adds tension accelerations with the other non-pressure forces (``accelerate`` of
+    :class:`~multisph.effects.Effect`).
 
     Built once per simulation from the scene settings (its section, the materials and the
-    ``[[interfaces]]`` table); ``add_acceleration`` adds to ``sim.state.acceleration``.
+    ``[[interfaces]]`` table); a simulation keeps only the models that are ``active``.
     """
 
     name = "none"
+    kind = "tension"
 
     def __init__(self, scene_settings: dict) -> None:
         self.scene_settings = scene_settings
@@ -23,9 +22,3 @@ class TensionModel:
     @property
     def active(self) -> bool:
         return False
-
-    def add_acceleration(self, sim: Simulation) -> None:  # noqa: B027
-        pass
-
-    def time_step_limit(self, sim: Simulation) -> float:
-        return float("inf")

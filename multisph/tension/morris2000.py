@@ -63,6 +63,7 @@ Decisions of this implementation:
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numba as nb
 import numpy as np
@@ -70,6 +71,9 @@ import numpy as np
 from multisph.geometry import minimum_image
 from multisph.kernels import FASTMATH, kernel_normalisation, kernel_value_normalised
 from multisph.tension.base import TensionModel
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -223,7 +227,7 @@ class Morris2000(TensionModel):
     def active(self) -> bool:
         return bool(self.pairs)
 
-    def add_acceleration(self, sim) -> None:
+    def accelerate(self, sim: Simulation) -> None:
         s, fl = sim.state, sim.fluid_neighbors
         normal = sim.scratch("csf_normal", s.acceleration)
         unit = sim.scratch("csf_unit_normal", s.acceleration)
@@ -241,7 +245,7 @@ class Morris2000(TensionModel):
                              fl.index, fl.gradient, sigma, sim.period, curvature, s.acceleration)
         self.curvature, self.normal = curvature, normal
 
-    def time_step_limit(self, sim) -> float:
+    def time_step_limit(self, sim: Simulation) -> float:
         """Capillary condition dt <= 0.25 sqrt(rho_min h^3 / (2 pi sigma_max)) (Brackbill et al.
         1992; Morris 2000), h the smoothing length."""
         if self.max_tension <= 0.0:

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba as nb
 import numpy as np
 
 from multisph.geometry import minimum_image
 from multisph.kernels import FASTMATH
 from multisph.viscosity.base import ViscosityModel
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -107,7 +112,7 @@ class Morris1997(ViscosityModel):
 
     name = "morris1997"
 
-    def add_acceleration(self, sim) -> None:
+    def accelerate(self, sim: Simulation) -> None:
         s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
                            sim.fields)
         morris_viscosity(
@@ -118,7 +123,7 @@ class Morris1997(ViscosityModel):
             sim.particle_diameter, bool(b.no_slip.any()), sim.period, s.acceleration,
         )
 
-    def time_step_limit(self, sim) -> float:
+    def time_step_limit(self, sim: Simulation) -> float:
         """Explicit viscous stability, dt <= 0.125 h^2 / nu (Morris et al. 1997, eq. 11).
 
         Between phases a pair carries (mu_i + mu_j) / 2, so a light particle next to a viscous

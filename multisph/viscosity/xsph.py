@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba as nb
 import numpy as np
 
 from multisph.geometry import minimum_image
 from multisph.kernels import FASTMATH, kernel_normalisation, kernel_value_normalised
 from multisph.viscosity.base import ViscosityModel
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -57,7 +62,7 @@ class XSPH(ViscosityModel):
         super().__init__(settings)
         self.epsilon = float(settings.get("xsph_factor", 0.05))
 
-    def correct_velocity(self, sim) -> None:
+    def correct_velocity(self, sim: Simulation) -> None:
         s, fl = sim.state, sim.fluid_neighbors
         correction = sim.scratch("xsph_correction", s.velocity)
         xsph_correction(s.position, s.velocity, sim.fields.density, sim.fields.weight, fl.start,

@@ -78,7 +78,7 @@ def test_one_particle_next_to_a_wall_feels_the_papers_sum(dim):
     s, b = sim.state, sim.boundary
     s.acceleration[:] = 0.0
     for model in sim.tension:
-        model.add_acceleration(sim)
+        model.accelerate(sim)
     x = s.position[0].astype(np.float64)
     h = sim.support_radius
     expected = np.zeros(dim)

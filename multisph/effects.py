@@ -1,0 +1,46 @@
+"""The interface of a non-pressure effect of the time step: viscosity, surface and interfacial
+tension, adhesion, particle shifting, and the models that follow them.
+
+A simulation holds its effects in one ordered list (``Simulation.effects``) and calls each hook
+on every effect in that order at its place in the step of
+:meth:`multisph.pressure.base.PressureSolver.step`:
+
+1. ``accelerate(sim)``: add to ``sim.state.acceleration`` (gravity is already there), before
+   the time step is chosen and before the pressure solve;
+2. ``time_step_limit(sim)``: the largest stable step the effect allows;
+3. ``correct_velocity(sim)``: change ``sim.state.velocity`` after the pressure solve (XSPH);
+4. ``correct_positions(sim, dt)``: move particles before x += dt v (shifting), on the
+   neighbour lists of the step that ends.
+
+Every hook does nothing by default, so a model implements only the ones it needs. The list's
+order is the order of the floating-point sums into the accelerations and velocities, so a new
+model is appended to it rather than inserted.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
+
+
+class Effect:
+    """A plug-in that acts on the fluid besides gravity and pressure; hooks as in the module
+    docstring. ``kind`` names the scene section it comes from, for messages."""
+
+    name = "base"
+    kind = "effect"
+
+    def accelerate(self, sim: Simulation) -> None:  # noqa: B027
+        """Add this effect's acceleration to ``sim.state.acceleration``."""
+
+    def time_step_limit(self, sim: Simulation) -> float:
+        """The largest time step this effect stays stable with (inf: no limit)."""
+        return float("inf")
+
+    def correct_velocity(self, sim: Simulation) -> None:  # noqa: B027
+        """Change the velocities after the pressure solve."""
+
+    def correct_positions(self, sim: Simulation, dt: float) -> None:  # noqa: B027
+        """Move particles (and correct their velocities) before the position update."""
