@@ -34,7 +34,7 @@ class Tracer(ShiftingModel):
         ParticleField("tracer", components=2, initial=lambda settings, x, m: x),
     )
 
-    def shift(self, sim, dt: float) -> None:
+    def correct_positions(self, sim, dt: float) -> None:
         s = sim.state
         s.temperature[:] += self.settings["heating_rate"] * dt
         s.tracer[:] += dt * s.velocity
