@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -257,3 +258,14 @@ def test_blocks_outside_the_container_are_warned_about():
     assert Scene.from_dict(_base()).container_warnings() == []
     for path in EXAMPLES:
         assert Scene.from_toml(path).container_warnings() == [], path
+
+
+def test_a_period_shorter_than_two_support_radii_is_refused():
+    """The neighbour search needs two cells of one support radius along a period: the scene
+    error names the key instead of the grid's error naming an axis."""
+    data = tomllib.loads((ROOT / "examples" / "taylor_green_2d.toml").read_text())
+    data["simulation"]["domain_max"] = [1e-12, 1.0]
+    with pytest.raises(SceneError) as error:
+        Scene.from_dict(data, source="tg.toml")
+    assert str(error.value).startswith("tg.toml: [simulation] domain_max = [1e-12, 1.0]: the "
+                                       "period of the periodic axis 0"), str(error.value)

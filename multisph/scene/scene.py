@@ -635,6 +635,13 @@ def validate(data: dict, source: str) -> dict:
     if any(sim["periodic"]) and sim["domain_min"] is None:
         v.fail("[simulation]", "periodic", sim["periodic"],
                "periodic axes need domain_min and domain_max (the period)")
+    support = sim["support_factor"] * sim["particle_radius"]
+    for k in range(dim):
+        if sim["periodic"][k] and sim["domain_max"][k] - sim["domain_min"][k] < 2.0 * support:
+            # the neighbour search needs two cells of one support radius along a period
+            v.fail("[simulation]", "domain_max", sim["domain_max"],
+                   f"the period of the periodic axis {k}, domain_max - domain_min, must be at "
+                   f"least two support radii ({2.0 * support:g} m)")
     time = out["time"] = v.section("[time]", data.get("time", {}), TIME_KEYS)
     if time["mode"] == "fixed" and time["dt"] is None:
         raise SceneError(f"{source}: [time] dt is missing (required with mode = 'fixed')")
