@@ -84,6 +84,10 @@ class Simulation:
         self.time_mode = t["mode"]
         self.cfl_factor = t["cfl_factor"]
         self.min_dt, self.max_dt, self.fixed_dt = t["min_dt"], t["max_dt"], t["dt"]
+        self.max_retries = t["max_retries"] if self.time_mode == "cfl" else 0
+        self.retry_growth = t["retry_growth"]
+        # the bound left on dt by the last redone step (inf: none); see solve_density
+        self.dt_cap = float("inf")
         self.end_time = sim["end_time"]
 
         self.particle_volume = scene.particle_volume  # V of every fluid particle (m = rho0 V)
@@ -239,10 +243,62 @@ class Simulation:
             if vmax > 0.0:
                 dt = self.cfl_factor * 0.4 * self.particle_diameter / vmax
             dt = float(np.clip(dt, self.min_dt, self.max_dt))
+            dt = min(dt, self.dt_cap)
         limit = min(self.viscosity.time_step_limit(self), self.solver.time_step_limit(self),
                     *(model.time_step_limit(self) for model in self.tension))
         self.dt = min(dt, limit)
         return self.dt
+
+    def solve_density(self, stiffness: np.ndarray) -> tuple[int, float, bool, int]:
+        """Add dt a to the velocities and run the solver's density solve
+        (:meth:`~multisph.pressure.base.PressureSolver.density_solve`, which accumulates its
+        stiffness in ``stiffness``); a solve that stops above its tolerance is redone with
+        dt / 2.
+
+        The density solve of a projection method (tutorial sec. 3.2-3.3, Koschier et al. 2019
+        eq. 17 and 26; Bender & Koschier 2017 sec. 4.2) removes the compression that the step
+        dt would cause. That compression grows like dt^2 (an acceleration g moves a particle
+        by g dt^2), and a relaxed Jacobi iteration removes an error spread over n rows of
+        fluid only in of the order of n^2 iterations. When a solve stops at max_iterations,
+        the step goes on with the fluid compressed, and in a tall column at rest the next
+        solves start further from their solution: the compression turns into a pressure kick
+        that throws the column out. Redoing the step with a shorter dt gives the solve less
+        compression to remove, from the same warm start. This is the step rejection of
+        adaptive integrators (Hairer, Norsett & Wanner 1993, "Solving Ordinary Differential
+        Equations I", sec. II.4), with the solve's convergence as the error test: the
+        velocities and the stiffness return to what they were before the solve (the
+        positions are not yet moved), dt is halved, and the solve runs again, at most
+        ``[time] max_retries`` times and not below ``min_dt``. After a redone step dt may
+        grow by ``retry_growth`` per step only (the bound ``dt_cap``); once the bound passes
+        max_dt it is dropped. A step whose first solve converges runs exactly as without this
+        control.
+
+        Returns (iterations of all solves of the step, error, converged, redone solves).
+        """
+        retries = 0
+        spent = 0
+        if self.max_retries:
+            velocity = self.scratch("retry_velocity", self.state.velocity)
+            saved = self.scratch("retry_stiffness", stiffness)
+            velocity[:] = self.state.velocity
+            saved[:] = stiffness
+        while True:
+            self.add_acceleration(self.dt)
+            iterations, error, converged = self.solver.density_solve(self, self.dt)
+            spent += iterations
+            if converged or retries >= self.max_retries or 0.5 * self.dt < self.min_dt:
+                break
+            self.state.velocity[:] = velocity
+            stiffness[:] = saved
+            self.dt *= 0.5
+            retries += 1
+        if retries:
+            self.dt_cap = self.dt
+        elif self.dt_cap < float("inf"):
+            self.dt_cap *= self.retry_growth
+            if self.dt_cap >= self.max_dt:
+                self.dt_cap = float("inf")
+        return spent, error, converged, retries
 
     def add_acceleration(self, dt: float) -> None:
         add_to_velocity(self.state.velocity, self.state.acceleration, self.dtype(dt))
@@ -357,6 +413,7 @@ class Simulation:
 
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
+                "dt_cap": None if self.dt_cap == float("inf") else self.dt_cap,
                 "removed_count": self.removed_count,
                 "emitters": [e.progress() for e in self.emitters]}
 
@@ -365,6 +422,8 @@ class Simulation:
         self.time = float(meta["time"])
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])
+        cap = meta.get("dt_cap")
+        self.dt_cap = float("inf") if cap is None else float(cap)
         self.removed_count = int(meta["removed_count"])
         for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
             emitter.set_progress(progress)
