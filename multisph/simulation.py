@@ -84,10 +84,6 @@ class Simulation:
         self.time_mode = t["mode"]
         self.cfl_factor = t["cfl_factor"]
         self.min_dt, self.max_dt, self.fixed_dt = t["min_dt"], t["max_dt"], t["dt"]
-        self.max_retries = t["max_retries"] if self.time_mode == "cfl" else 0
-        self.retry_growth = t["retry_growth"]
-        # the bound left on dt by the last redone step (inf: none); see solve_density
-        self.dt_cap = float("inf")
         self.end_time = sim["end_time"]
 
         self.particle_volume = scene.particle_volume  # V of every fluid particle (m = rho0 V)
@@ -139,6 +135,7 @@ class Simulation:
         self.timings = {"neighbors": 0.0, "pressure": 0.0, "divergence": 0.0, "other": 0.0}
         self.last_step: dict = {}
         self.max_speed_bound = sim["max_speed"] or self._default_speed_bound()
+        self.startup_speed, self.startup_duration = self._startup(t["startup_speed"])
         self.dt = self.fixed_dt if self.time_mode == "fixed" else self.max_dt
         self.dt = min(self.dt, self.viscosity.time_step_limit(self),
                       self.solver.time_step_limit(self))
@@ -156,6 +153,17 @@ class Simulation:
         v0 = float(np.max(np.linalg.norm(self.state.velocity, axis=1))) if self.state.count else 0
         v0 = max([v0] + [e.speed for e in self.emitters])
         return 20.0 * (np.sqrt(2.0 * g * extent) + v0) + 1.0
+
+    def _startup(self, factor: float) -> tuple[float, float]:
+        """The start-up speed of the CFL condition, ``factor`` sqrt(2 g H), and how long it
+        holds, sqrt(2 H / g): H is the initial fluid's extent along gravity plus one particle
+        diameter (see :meth:`choose_time_step`). (0, 0) without gravity or initial fluid."""
+        g = float(np.linalg.norm(self.gravity))
+        if factor == 0.0 or g == 0.0 or self.state.count == 0:
+            return 0.0, 0.0
+        depth = self.state.position.astype(np.float64) @ (self.gravity.astype(np.float64) / g)
+        height = float(depth.max() - depth.min()) + self.particle_diameter
+        return factor * float(np.sqrt(2.0 * g * height)), float(np.sqrt(2.0 * height / g))
 
     def scratch(self, name: str, like: np.ndarray) -> np.ndarray:
         """A work array shaped like ``like``, kept across steps (reallocated on size change)."""
@@ -233,72 +241,43 @@ class Simulation:
             model.add_acceleration(self)
 
     def choose_time_step(self) -> float:
-        """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits."""
+        """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits.
+
+        During the start-up, t < sqrt(2 H / g), the speed in the CFL condition is at least
+        ``[time] startup_speed`` times sqrt(2 g H), the speed of a free fall over the fluid's
+        initial height H: the velocity scale of a body of water under gravity, which
+        Monaghan (1994, "Simulating free surface flows with SPH", J. Comput. Phys. 110,
+        sec. 4) takes for the flow speed when he sets the sound speed and time step of a
+        dam break. Without it, a fluid released at rest starts at dt = max_dt, since
+        nothing moves yet. A projection solver (Bender & Koschier 2017, DFSPH; Ihmsen et al.
+        2014, IISPH) then has to build the whole hydrostatic pressure at once, and its
+        Jacobi iteration carries the pressure only about one support radius per iteration.
+        Its tolerance is a mean density error, which is met while the few rows over the
+        floor of a tall column stay compressed; the next steps remove that compression
+        within one step, with a velocity of compression times d / dt, and kick the
+        column (measured on a 2D column 0.146 m wide and 0.292 m high: with 160 rows the
+        run blew up at step 18, with 80 rows its surge front ran 11-17 % ahead of the run at
+        max_dt = 0.5 ms). With the floor, dt = 0.4 d / sqrt(2 g H) at the start: in that
+        column the solves converge at 80, 160 and 320 rows and the front stays within 2 %
+        of the 0.5 ms run (multisph.validation.tall_column). After sqrt(2 H / g), the time
+        of a free fall over H, the flow has reached that speed scale (a dam break) or the
+        pressure field is built (a tank at rest), and the plain CFL condition applies.
+        """
         if self.time_mode == "fixed":
             dt = self.fixed_dt
         else:
             vmax = max_predicted_speed(self.state.velocity, self.state.acceleration,
                                        self.dtype(self.dt)) if self.state.count else 0.0
+            if self.time < self.startup_duration:
+                vmax = max(vmax, self.startup_speed)
             dt = self.max_dt
             if vmax > 0.0:
                 dt = self.cfl_factor * 0.4 * self.particle_diameter / vmax
             dt = float(np.clip(dt, self.min_dt, self.max_dt))
-            dt = min(dt, self.dt_cap)
         limit = min(self.viscosity.time_step_limit(self), self.solver.time_step_limit(self),
                     *(model.time_step_limit(self) for model in self.tension))
         self.dt = min(dt, limit)
         return self.dt
-
-    def solve_density(self, stiffness: np.ndarray) -> tuple[int, float, bool, int]:
-        """Add dt a to the velocities and run the solver's density solve
-        (:meth:`~multisph.pressure.base.PressureSolver.density_solve`, which accumulates its
-        stiffness in ``stiffness``); a solve that stops above its tolerance is redone with
-        dt / 2.
-
-        The density solve of a projection method (tutorial sec. 3.2-3.3, Koschier et al. 2019
-        eq. 17 and 26; Bender & Koschier 2017 sec. 4.2) removes the compression that the step
-        dt would cause. That compression grows like dt^2 (an acceleration g moves a particle
-        by g dt^2), and a relaxed Jacobi iteration removes an error spread over n rows of
-        fluid only in of the order of n^2 iterations. When a solve stops at max_iterations,
-        the step goes on with the fluid compressed, and in a tall column at rest the next
-        solves start further from their solution: the compression turns into a pressure kick
-        that throws the column out. Redoing the step with a shorter dt gives the solve less
-        compression to remove, from the same warm start. This is the step rejection of
-        adaptive integrators (Hairer, Norsett & Wanner 1993, "Solving Ordinary Differential
-        Equations I", sec. II.4), with the solve's convergence as the error test: the
-        velocities and the stiffness return to what they were before the solve (the
-        positions are not yet moved), dt is halved, and the solve runs again, at most
-        ``[time] max_retries`` times and not below ``min_dt``. After a redone step dt may
-        grow by ``retry_growth`` per step only (the bound ``dt_cap``); once the bound passes
-        max_dt it is dropped. A step whose first solve converges runs exactly as without this
-        control.
-
-        Returns (iterations of all solves of the step, error, converged, redone solves).
-        """
-        retries = 0
-        spent = 0
-        if self.max_retries:
-            velocity = self.scratch("retry_velocity", self.state.velocity)
-            saved = self.scratch("retry_stiffness", stiffness)
-            velocity[:] = self.state.velocity
-            saved[:] = stiffness
-        while True:
-            self.add_acceleration(self.dt)
-            iterations, error, converged = self.solver.density_solve(self, self.dt)
-            spent += iterations
-            if converged or retries >= self.max_retries or 0.5 * self.dt < self.min_dt:
-                break
-            self.state.velocity[:] = velocity
-            stiffness[:] = saved
-            self.dt *= 0.5
-            retries += 1
-        if retries:
-            self.dt_cap = self.dt
-        elif self.dt_cap < float("inf"):
-            self.dt_cap *= self.retry_growth
-            if self.dt_cap >= self.max_dt:
-                self.dt_cap = float("inf")
-        return spent, error, converged, retries
 
     def add_acceleration(self, dt: float) -> None:
         add_to_velocity(self.state.velocity, self.state.acceleration, self.dtype(dt))
@@ -413,7 +392,6 @@ class Simulation:
 
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
-                "dt_cap": None if self.dt_cap == float("inf") else self.dt_cap,
                 "removed_count": self.removed_count,
                 "emitters": [e.progress() for e in self.emitters]}
 
@@ -422,8 +400,6 @@ class Simulation:
         self.time = float(meta["time"])
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])
-        cap = meta.get("dt_cap")
-        self.dt_cap = float("inf") if cap is None else float(cap)
         self.removed_count = int(meta["removed_count"])
         for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
             emitter.set_progress(progress)

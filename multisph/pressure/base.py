@@ -25,11 +25,5 @@ class PressureSolver:
         """Advance ``sim`` by one time step; return per-step figures (iterations...)."""
         raise NotImplementedError
 
-    def density_solve(self, sim: Simulation, dt: float) -> tuple[int, float, bool]:
-        """The constant-density solve of a step of length dt, from the velocities with dt a
-        added: (iterations, mean density error, converged). Simulation.solve_density calls it
-        and redoes the step with a smaller dt when it did not converge."""
-        raise NotImplementedError
-
     def time_step_limit(self, sim: Simulation) -> float:
         return float("inf")

@@ -180,11 +180,6 @@ class DFSPH(PressureSolver):
         total += k_typed
         return iterations, error
 
-    def density_solve(self, sim, dt: float) -> tuple[int, float, bool]:
-        """The constant-density solve of the step dt: (iterations, error, converged)."""
-        iterations, error = self._solve(sim, dt, use_density=True)
-        return iterations, error, error <= self.max_density_error
-
     def step(self, sim) -> dict:
         s = sim.state
         divergence_iterations = 0
@@ -195,11 +190,10 @@ class DFSPH(PressureSolver):
             s.divergence_stiffness[:] = 0.0
         with sim.timer("other"):
             sim.non_pressure_acceleration()
-            sim.choose_time_step()
+            dt = sim.choose_time_step()
+            sim.add_acceleration(dt)
         with sim.timer("pressure"):
-            pressure_iterations, error, converged, retries = sim.solve_density(
-                s.density_stiffness)
-            dt = sim.dt
+            pressure_iterations, error = self._solve(sim, dt, use_density=True)
             # p = k rho^2 in the formulation's density (the relative density for density contrast)
             np.add(s.density_stiffness, s.divergence_stiffness, out=s.pressure)
             s.pressure *= sim.fields.density
@@ -212,6 +206,5 @@ class DFSPH(PressureSolver):
             "divergence_iterations": divergence_iterations,
             "density_error": error,
             # False: the density solve stopped at max_iterations above its tolerance
-            "converged": converged,
-            "retries": retries,
+            "converged": error <= self.max_density_error,
         }

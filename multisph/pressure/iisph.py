@@ -102,21 +102,15 @@ class IISPH(DFSPH):
             if converged or iterations >= self.max_iterations:
                 return iterations, error
 
-    def density_solve(self, sim, dt: float) -> tuple[int, float, bool]:
-        iterations, error = self._solve_pressure(sim, dt)
-        return iterations, error, error <= self.max_density_error
-
     def step(self, sim) -> dict:
         s = sim.state
         s.divergence_stiffness[:] = 0.0
         with sim.timer("other"):
             sim.non_pressure_acceleration()
-            sim.choose_time_step()
+            dt = sim.choose_time_step()
+            sim.add_acceleration(dt)  # v* = v + dt a_nonpressure
         with sim.timer("pressure"):
-            # v* = v + dt a_nonpressure, then the pressure solve (redone with a smaller dt when
-            # it does not converge)
-            iterations, error, converged, retries = sim.solve_density(s.density_stiffness)
-            dt = sim.dt
+            iterations, error = self._solve_pressure(sim, dt)
             # p = k rho^2 in the formulation's density
             s.pressure[:] = s.density_stiffness
             s.pressure *= sim.fields.density
@@ -125,4 +119,4 @@ class IISPH(DFSPH):
             sim.viscosity.correct_velocity(sim)
         sim.advance_positions(dt)
         return {"pressure_iterations": iterations, "divergence_iterations": 0,
-                "density_error": error, "converged": converged, "retries": retries}
+                "density_error": error, "converged": error <= self.max_density_error}

@@ -46,11 +46,10 @@ TIME_KEYS = {
     "min_dt": ("float", 1e-6, "positive"),
     "max_dt": ("float", 0.005, "positive"),
     "dt": ("float", None, "positive"),
-    # mode cfl: a step whose density solve stops above its tolerance is redone with half the
-    # time step, at most this often (0: never); see Simulation.solve_density
-    "max_retries": ("int", 8, (0, 30)),
-    # after a redone step, the time step may grow by at most this factor per step
-    "retry_growth": ("float", 1.25, (1.0, 4.0)),
+    # mode cfl: during the first sqrt(2 H / g) the speed of the CFL condition is at least
+    # this multiple of sqrt(2 g H), H the initial fluid's height (Simulation.choose_time_step);
+    # 0: off
+    "startup_speed": ("float", 1.0, (0.0, 10.0)),
 }
 PRESSURE_COMMON = {
     "solver": ("choice", "dfsph", ("dfsph", "iisph", "wcsph")),

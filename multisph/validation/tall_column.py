@@ -5,15 +5,16 @@ column of water a = 0.146 m wide and 2a high released in a tank 5.6 a long, DFSP
 Koschier 2017) with XSPH smoothing, on Akinci et al. 2012 walls. The surge front is
 Z = x_front / a against T = t sqrt(2 g / a).
 
-With 160 rows of fluid at rest, the first steps at the default max_dt = 5 ms ask the density
-solve to remove more compression than its Jacobi iteration can in max_iterations; an
-unconverged solve then kicks the column and the front runs ahead. The case checks that the
-default time-step control (the CFL bound of Koschier et al. 2019 eq. 17 with the step
-rejection of :meth:`multisph.simulation.Simulation.solve_density`) runs the column at 40, 80
-and 160 particles across without an unconverged solve or a blow-up, and that its front over
-1.1 <= T <= 2.7 stays within 2 % of the front of the same scene at max_dt = 0.5 ms, a step
-at which the front is converged (40 and 80 across agree to about 1 %). The 160-across column
-is compared with the 80-across reference: a 0.5 ms run at 160 across costs more than the
+A column of water at rest has no velocity for the CFL condition to act on, so without a
+start-up rule its first steps are max_dt = 5 ms long; the density solve then leaves the rows
+over the floor compressed, and removing that compression kicks the column (160 rows: a
+blow-up; 80 rows: a front 11-17 % ahead). The case checks that the default time-step control
+(the CFL condition of Koschier et al. 2019 eq. 17 with the start-up speed sqrt(2 g H) of
+:meth:`multisph.simulation.Simulation.choose_time_step`) runs the column at 40, 80 and 160
+particles across without an unconverged solve or a blow-up, and that its front over
+1.1 <= T <= 2.7 stays within 2 % of the front of the same scene at max_dt = 0.5 ms, a step at
+which the front is converged (40 and 80 across agree to about 1 %). The 160-across column is
+compared with the 80-across reference: a 0.5 ms run at 160 across would cost more than the
 rest of the case together.
 """
 
@@ -36,16 +37,16 @@ QUICK_RESOLUTIONS = (40,)
 DEVIATION_LIMIT = 2.0  # percent
 
 
-def column_scene(across: int, max_dt: float | None = None, max_retries: int | None = None
-                 ) -> Scene:
+def column_scene(across: int, max_dt: float | None = None,
+                 startup_speed: float | None = None) -> Scene:
     """The column of width a and height 2a, ``across`` particles across; ``[time]`` at its
     defaults except the keys given."""
     radius = WIDTH / across / 2.0
     time_table = {}
     if max_dt is not None:
         time_table["max_dt"] = max_dt
-    if max_retries is not None:
-        time_table["max_retries"] = max_retries
+    if startup_speed is not None:
+        time_table["startup_speed"] = startup_speed
     return Scene.from_dict({
         "name": f"tall_column_{across}",
         "simulation": {"dimension": 2, "particle_radius": radius},
@@ -70,11 +71,11 @@ def surge_front(sim: Simulation) -> float:
 
 def run_column(scene: Scene, T_points=T_POINTS) -> dict:
     """Step the scene to the last of ``T_points``; the front Z at each (NaN after a blow-up),
-    the unconverged density solves, the redone solves, the steps and the wall time."""
+    the unconverged density solves, the steps and the wall time."""
     sim = Simulation(scene)
     time_scale = np.sqrt(2.0 * GRAVITY / WIDTH)
     front = np.full(len(T_points), np.nan)
-    result = {"unconverged": 0, "retries": 0, "blowup": 0, "steps": 0, "error": ""}
+    result = {"unconverged": 0, "blowup": 0, "steps": 0, "error": ""}
     start = _time.perf_counter()
     try:
         for k, T in enumerate(T_points):
@@ -82,7 +83,6 @@ def run_column(scene: Scene, T_points=T_POINTS) -> dict:
                 info = sim.step()
                 result["steps"] += 1
                 result["unconverged"] += not info.get("converged", True)
-                result["retries"] += info.get("retries", 0)
             front[k] = surge_front(sim) / WIDTH
     except BlowUpError as exc:
         result["blowup"] = 1
@@ -116,8 +116,8 @@ def _plot(runs: dict, references: dict):
 
 
 @case("tall_column", "Tall water column: default time step control",
-      reference="Martin & Moyce 1952 geometry; CFL bound Koschier et al. 2019 eq. 17; "
-                "converged-solve step rejection (Simulation.solve_density)",
+      reference="Martin & Moyce 1952 geometry; CFL condition Koschier et al. 2019 eq. 17 "
+                "with the start-up speed sqrt(2 g H) (Monaghan 1994)",
       expected_seconds=3600.0, quick_seconds=60.0)
 def run(quick: bool) -> CaseResult:
     resolutions = QUICK_RESOLUTIONS if quick else RESOLUTIONS
@@ -137,8 +137,7 @@ def run(quick: bool) -> CaseResult:
                    note=f"max |Z / Z_ref - 1| over {T_POINTS[0]:g} <= T <= {T_POINTS[-1]:g}, "
                         f"Z_ref: {ref_n} across at max_dt = {1e3 * REFERENCE_DT:g} ms"),
             Figure(f"steps, {n} across", result["steps"],
-                   note=f"{result['retries']} solves redone with a halved dt; reference "
-                        f"{references[ref_n]['steps']} steps"),
+                   note=f"reference: {references[ref_n]['steps']} steps"),
             Figure(f"wall time, {n} across", result["wall"], unit="s"),
         ]
     setup = (f"DFSPH, XSPH 0.01, a = {WIDTH} m, {', '.join(map(str, resolutions))} particles "

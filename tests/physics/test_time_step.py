@@ -1,5 +1,5 @@
-"""The default time-step control on a tall column: a density solve that stops above its
-tolerance is redone with half the time step (Simulation.solve_density)."""
+"""The start-up of the CFL time step: during the first sqrt(2 H / g) its speed is at least
+sqrt(2 g H) (Simulation.choose_time_step)."""
 
 from __future__ import annotations
 
@@ -11,121 +11,98 @@ import pytest
 from multisph import Scene, Simulation
 from multisph.io.checkpoint import load_checkpoint, save_checkpoint
 from multisph.scene import SceneError
-from multisph.validation.tall_column import column_scene
+from multisph.validation.tall_column import WIDTH, column_scene
+
+G = 9.81
 
 
 def _steps(sim: Simulation, count: int) -> list[dict]:
     return [dict(sim.step()) for _ in range(count)]
 
 
-def test_tall_column_first_steps_converge_only_with_retries():
-    """80 particles across, 160 rows: with the default [time] every density solve of the
-    first steps converges, some only after halving dt; with the retries switched off the
-    first 5 ms steps stop at max_iterations (measured: steps 2 and 3 of 6, and the column
-    blows up at step 18)."""
-    steps = 6
-    on = _steps(Simulation(column_scene(80)), steps)
-    assert all(info["converged"] for info in on), [info["density_error"] for info in on]
-    assert sum(info["retries"] for info in on) > 0
-    off = _steps(Simulation(column_scene(80, max_retries=0)), steps)
-    assert sum(not info["converged"] for info in off) >= 1
-    assert all(info["retries"] == 0 for info in off)
+def test_tall_column_start_converges_only_with_the_startup_speed():
+    """80 particles across, 160 rows, default [time]: every density solve of the first 10 ms
+    converges. Without the start-up speed the first steps are 5 ms long and the second and
+    third solves stop at max_iterations (measured; the column blows up at step 18)."""
+    sim = Simulation(column_scene(80))
+    infos = []
+    while sim.time < 0.01:
+        infos.append(sim.step())
+    assert all(info["converged"] for info in infos), [info["density_error"] for info in infos]
+    off = Simulation(column_scene(80, startup_speed=0.0))
+    assert sum(not info["converged"] for info in _steps(off, 3)) >= 1
 
 
-def test_redone_step_is_the_step_at_the_halved_dt():
-    """A redone step leaves the state of a step taken at the halved dt from the start: the
-    velocities and the stiffness go back exactly, and the positions have not moved."""
-    redone = Simulation(column_scene(40))
-    redone.step()
-    info = redone.step()
-    assert info["retries"] >= 1 and info["converged"]
-    direct = Simulation(column_scene(40, max_retries=0))
-    direct.step()
-    direct.dt_cap = info["dt"]  # the CFL step here is max_dt; the cap makes it the halved one
-    again = direct.step()
-    assert again["dt"] == info["dt"] and again["retries"] == 0
-    for name in ("position", "velocity", "density_stiffness", "divergence_stiffness"):
-        np.testing.assert_array_equal(getattr(redone.state, name), getattr(direct.state, name))
-
-
-def test_time_step_grows_back_after_a_redone_step():
-    """After a redone step dt grows by at most retry_growth per step, and the bound is
-    dropped once it passes max_dt."""
+def test_startup_speed_and_duration():
+    """The first step of a fluid at rest is 0.4 d / sqrt(2 g H) (H: the fluid's height plus a
+    diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt."""
     sim = Simulation(column_scene(40))
-    growth = sim.retry_growth
-    infos = _steps(sim, 40)
-    dts = np.array([info["dt"] for info in infos])
-    last = max(k for k, info in enumerate(infos) if info["retries"])
-    for j in range(1, len(dts) - last):
-        assert dts[last + j] <= dts[last] * growth ** (j - 1) * (1.0 + 1e-12)
-    cap = dts[last]
-    for _ in range(len(dts) - 1 - last):
-        cap *= growth
-    assert sim.dt_cap == (cap if cap < sim.max_dt else float("inf"))
+    height = 2.0 * WIDTH  # the lattice spans 2a minus a diameter; H adds it back
+    assert sim.startup_speed == pytest.approx(np.sqrt(2.0 * G * height), rel=1e-9)
+    assert sim.startup_duration == pytest.approx(np.sqrt(2.0 * height / G), rel=1e-9)
+    info = sim.step()
+    assert info["dt"] == pytest.approx(0.4 * sim.particle_diameter / sim.startup_speed,
+                                       rel=1e-12)
+    sim.time = sim.startup_duration
+    assert sim.choose_time_step() == sim.max_dt  # the column barely moves in one step
+    halved = Simulation(column_scene(40, startup_speed=2.0))
+    assert halved.step()["dt"] == pytest.approx(0.5 * info["dt"], rel=1e-12)
 
 
-def _small_dam(solver: str, max_retries: int | None = None) -> Scene:
-    """A column of 20 x 20 particles: its solves converge at the default max_dt."""
-    time_table = {} if max_retries is None else {"max_retries": max_retries}
+def _tank(startup_speed: float | None = None, gravity=(0.0, -G)) -> Scene:
+    """20 x 20 particles of 1 cm in a box, max_dt = 2 ms: the start-up's dt (2.9 ms) is
+    longer than max_dt."""
+    time_table = {"max_dt": 0.002}
+    if startup_speed is not None:
+        time_table["startup_speed"] = startup_speed
     return Scene.from_dict({
-        "name": "small_dam", "simulation": {"dimension": 2, "particle_radius": 0.005},
-        "time": time_table, "pressure": {"solver": solver},
-        "viscosity": {"method": "xsph", "xsph_factor": 0.01},
+        "name": "tank", "simulation": {"dimension": 2, "particle_radius": 0.01,
+                                       "gravity": list(gravity)},
+        "time": time_table, "viscosity": {"method": "xsph", "xsph_factor": 0.05},
         "materials": [{"name": "water", "density": 1000.0}],
-        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.2, 0.2]}],
-        "boundaries": [{"type": "box", "min": [0.0, 0.0], "max": [0.6, 0.4], "layers": 2}],
+        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.4, 0.4]}],
+        "boundaries": [{"type": "box", "min": [0.0, 0.0], "max": [0.4, 0.8], "layers": 2}],
     })
 
 
-@pytest.mark.parametrize("solver", ["dfsph", "iisph"])
-def test_converging_scene_steps_as_without_retries(solver):
-    """Where every solve converges the control is inactive: the run is bit-identical to one
-    with max_retries = 0."""
+def test_startup_is_inactive_where_its_step_is_longer():
+    """Where 0.4 d / sqrt(2 g H) exceeds the step the CFL condition and max_dt give, the run
+    is bit-identical to one without the start-up speed."""
     runs = []
-    for retries in (None, 0):
-        sim = Simulation(_small_dam(solver, retries))
-        infos = _steps(sim, 60)
-        assert all(info["converged"] and info["retries"] == 0 for info in infos)
-        assert sim.dt_cap == float("inf")
+    for factor in (None, 0.0):
+        sim = Simulation(_tank(factor))
+        infos = _steps(sim, 25)
         runs.append((sim.state.position.copy(), [info["dt"] for info in infos]))
+    assert 0.4 * 0.02 / np.sqrt(2.0 * G * 0.4) > 0.002
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert runs[0][1] == runs[1][1]
 
 
-def test_resume_with_the_bound_active_is_bit_identical(tmp_path):
-    """The bound left by a redone step is part of the checkpoint: a run resumed while it is
-    active takes the same steps as the uninterrupted run."""
+def test_startup_off_without_gravity():
+    sim = Simulation(_tank(gravity=(0.0, 0.0)))
+    assert (sim.startup_speed, sim.startup_duration) == (0.0, 0.0)
+    assert Simulation(_tank(0.0)).startup_duration == 0.0
+
+
+def test_resume_during_the_startup_is_bit_identical(tmp_path):
+    """The start-up depends on the scene's initial fluid and the clock only: a run resumed
+    from a checkpoint inside it takes the same steps as the uninterrupted run."""
     whole = Simulation(column_scene(40))
-    _steps(whole, 2)
-    meta = whole.checkpoint_meta()
-    assert meta["dt_cap"] is not None
+    _steps(whole, 3)
     path = tmp_path / "checkpoint.h5"
-    save_checkpoint(path, whole.state.arrays(), json.loads(json.dumps(meta)))
-    ahead = _steps(whole, 4)
+    save_checkpoint(path, whole.state.arrays(), json.loads(json.dumps(whole.checkpoint_meta())))
+    ahead = _steps(whole, 3)
     resumed = Simulation(column_scene(40))
     resumed.restore(*load_checkpoint(path))
-    again = _steps(resumed, 4)
+    assert resumed.time < resumed.startup_duration
+    again = _steps(resumed, 3)
     assert [i["dt"] for i in again] == [i["dt"] for i in ahead]
     np.testing.assert_array_equal(resumed.state.position, whole.state.position)
     np.testing.assert_array_equal(resumed.state.velocity, whole.state.velocity)
 
 
-def test_time_keys_defaults_and_bounds():
-    sim_settings = column_scene(40).settings["time"]
-    assert sim_settings["max_retries"] == 8 and sim_settings["retry_growth"] == 1.25
-    base = column_scene(40).settings
-    for key, value in (("max_retries", -1), ("max_retries", 31), ("retry_growth", 0.9),
-                       ("retry_growth", 5.0)):
-        data = {"simulation": {"dimension": 2, "particle_radius": 0.01},
-                "materials": [{"name": "water", "density": 1000.0}],
-                "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.1, 0.1]}],
-                "time": {key: value}}
-        with pytest.raises(SceneError, match=key):
-            Scene.from_dict(data)
-    assert base["time"]["mode"] == "cfl"
-    fixed = Scene.from_dict({"simulation": {"dimension": 2, "particle_radius": 0.01},
-                             "materials": [{"name": "water", "density": 1000.0}],
-                             "fluid_blocks": [{"material": "water", "min": [0.0, 0.0],
-                                               "max": [0.1, 0.1]}],
-                             "time": {"mode": "fixed", "dt": 1e-3}})
-    assert Simulation(fixed).max_retries == 0  # a fixed step is never changed
+def test_startup_speed_key():
+    assert column_scene(40).settings["time"]["startup_speed"] == 1.0
+    for value in (-1.0, 10.5):
+        with pytest.raises(SceneError, match="startup_speed"):
+            _tank(value)
