@@ -155,7 +155,7 @@ class Simulation:
         return 20.0 * (np.sqrt(2.0 * g * extent) + v0) + 1.0
 
     def _startup(self, factor: float) -> tuple[float, float]:
-        """The start-up speed of the CFL condition, ``factor`` sqrt(2 g H), and how long it
+        """The start-up speed of the CFL condition, ``factor`` 2 sqrt(g H), and how long it
         holds, sqrt(2 H / g): H is the initial fluid's extent along gravity plus one particle
         diameter (see :meth:`choose_time_step`). (0, 0) without gravity or initial fluid."""
         g = float(np.linalg.norm(self.gravity))
@@ -163,7 +163,7 @@ class Simulation:
             return 0.0, 0.0
         depth = self.state.position.astype(np.float64) @ (self.gravity.astype(np.float64) / g)
         height = float(depth.max() - depth.min()) + self.particle_diameter
-        return factor * float(np.sqrt(2.0 * g * height)), float(np.sqrt(2.0 * height / g))
+        return factor * 2.0 * float(np.sqrt(g * height)), float(np.sqrt(2.0 * height / g))
 
     def scratch(self, name: str, like: np.ndarray) -> np.ndarray:
         """A work array shaped like ``like``, kept across steps (reallocated on size change)."""
@@ -244,24 +244,28 @@ class Simulation:
         """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits.
 
         During the start-up, t < sqrt(2 H / g), the speed in the CFL condition is at least
-        ``[time] startup_speed`` times sqrt(2 g H), the speed of a free fall over the fluid's
-        initial height H: the velocity scale of a body of water under gravity, which
-        Monaghan (1994, "Simulating free surface flows with SPH", J. Comput. Phys. 110,
-        sec. 4) takes for the flow speed when he sets the sound speed and time step of a
-        dam break. Without it, a fluid released at rest starts at dt = max_dt, since
-        nothing moves yet. A projection solver (Bender & Koschier 2017, DFSPH; Ihmsen et al.
-        2014, IISPH) then has to build the whole hydrostatic pressure at once, and its
-        Jacobi iteration carries the pressure only about one support radius per iteration.
-        Its tolerance is a mean density error, which is met while the few rows over the
-        floor of a tall column stay compressed; the next steps remove that compression
-        within one step, with a velocity of compression times d / dt, and kick the
-        column (measured on a 2D column 0.146 m wide and 0.292 m high: with 160 rows the
-        run blew up at step 18, with 80 rows its surge front ran 11-17 % ahead of the run at
-        max_dt = 0.5 ms). With the floor, dt = 0.4 d / sqrt(2 g H) at the start: in that
-        column the solves converge at 80, 160 and 320 rows and the front stays within 2 %
-        of the 0.5 ms run (multisph.validation.tall_column). After sqrt(2 H / g), the time
-        of a free fall over H, the flow has reached that speed scale (a dam break) or the
-        pressure field is built (a tank at rest), and the plain CFL condition applies.
+        ``[time] startup_speed`` times 2 sqrt(g H), H the fluid's initial height: the front
+        speed of the dam-break solution of the shallow-water equations (Ritter 1892, "Die
+        Fortpflanzung der Wasserwellen", Z. VDI 36; Stoker 1957, "Water Waves", sec. 10.8),
+        the largest speed a body of water of height H reaches when it is released from rest
+        (its free fall over H, sqrt(2 g H), is the speed scale Monaghan 1994, J. Comput.
+        Phys. 110, sec. 4, gives the time step of his dam breaks).
+
+        Without it a fluid released at rest starts at dt = max_dt, since nothing moves yet.
+        A projection solver (Bender & Koschier 2017, DFSPH; Ihmsen et al. 2014, IISPH) then
+        has to build the hydrostatic pressure of the whole height at once, and its Jacobi
+        iteration carries the pressure about one support radius per iteration. Its tolerance
+        is a mean density error, met while the few rows over the floor of a tall column are
+        still compressed; the next steps remove that compression within one step, that is
+        with a velocity of the compression times d / dt, and kick the column (measured on a
+        2D column 0.146 m wide and twice as high, default [time] otherwise: with 160 rows it
+        blew up at step 18; with 80 rows its surge front ran 11-17 % ahead of the run at
+        max_dt = 0.5 ms). Shortening a step after its solve failed does not help there: the
+        compression is already in the positions, and a shorter step removes it faster (a
+        stronger kick). The start-up speed keeps the first steps at 0.2 d / sqrt(g H);
+        after sqrt(2 H / g), the time of a free fall over H, the flow has reached that speed
+        (a dam break) or its pressure field is built (a tank at rest), and the plain CFL
+        condition applies (multisph.validation.tall_column checks the column).
         """
         if self.time_mode == "fixed":
             dt = self.fixed_dt

@@ -47,7 +47,7 @@ TIME_KEYS = {
     "max_dt": ("float", 0.005, "positive"),
     "dt": ("float", None, "positive"),
     # mode cfl: during the first sqrt(2 H / g) the speed of the CFL condition is at least
-    # this multiple of sqrt(2 g H), H the initial fluid's height (Simulation.choose_time_step);
+    # this multiple of 2 sqrt(g H), H the initial fluid's height (Simulation.choose_time_step);
     # 0: off
     "startup_speed": ("float", 1.0, (0.0, 10.0)),
 }

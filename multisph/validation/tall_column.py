@@ -122,7 +122,8 @@ def _plot(runs: dict, references: dict):
 def run(quick: bool) -> CaseResult:
     resolutions = QUICK_RESOLUTIONS if quick else RESOLUTIONS
     reference_resolutions = QUICK_RESOLUTIONS if quick else (40, 80)
-    references = {n: run_column(column_scene(n, max_dt=REFERENCE_DT))
+    # the plain CFL condition at max_dt = 0.5 ms, without the start-up speed
+    references = {n: run_column(column_scene(n, max_dt=REFERENCE_DT, startup_speed=0.0))
                   for n in reference_resolutions}
     runs = {n: run_column(column_scene(n)) for n in resolutions}
     figures = []

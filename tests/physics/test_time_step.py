@@ -1,5 +1,5 @@
 """The start-up of the CFL time step: during the first sqrt(2 H / g) its speed is at least
-sqrt(2 g H) (Simulation.choose_time_step)."""
+2 sqrt(g H) (Simulation.choose_time_step)."""
 
 from __future__ import annotations
 
@@ -34,11 +34,11 @@ def test_tall_column_start_converges_only_with_the_startup_speed():
 
 
 def test_startup_speed_and_duration():
-    """The first step of a fluid at rest is 0.4 d / sqrt(2 g H) (H: the fluid's height plus a
-    diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt."""
+    """The first step of a fluid at rest is 0.4 d / (2 sqrt(g H)) (H: the fluid's height plus
+    a diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt."""
     sim = Simulation(column_scene(40))
     height = 2.0 * WIDTH  # the lattice spans 2a minus a diameter; H adds it back
-    assert sim.startup_speed == pytest.approx(np.sqrt(2.0 * G * height), rel=1e-9)
+    assert sim.startup_speed == pytest.approx(2.0 * np.sqrt(G * height), rel=1e-9)
     assert sim.startup_duration == pytest.approx(np.sqrt(2.0 * height / G), rel=1e-9)
     info = sim.step()
     assert info["dt"] == pytest.approx(0.4 * sim.particle_diameter / sim.startup_speed,
@@ -50,7 +50,7 @@ def test_startup_speed_and_duration():
 
 
 def _tank(startup_speed: float | None = None, gravity=(0.0, -G)) -> Scene:
-    """20 x 20 particles of 1 cm in a box, max_dt = 2 ms: the start-up's dt (2.9 ms) is
+    """20 x 15 particles of 2 cm in a box, max_dt = 2 ms: the start-up's dt (2.3 ms) is
     longer than max_dt."""
     time_table = {"max_dt": 0.002}
     if startup_speed is not None:
@@ -60,20 +60,20 @@ def _tank(startup_speed: float | None = None, gravity=(0.0, -G)) -> Scene:
                                        "gravity": list(gravity)},
         "time": time_table, "viscosity": {"method": "xsph", "xsph_factor": 0.05},
         "materials": [{"name": "water", "density": 1000.0}],
-        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.4, 0.4]}],
+        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.4, 0.3]}],
         "boundaries": [{"type": "box", "min": [0.0, 0.0], "max": [0.4, 0.8], "layers": 2}],
     })
 
 
 def test_startup_is_inactive_where_its_step_is_longer():
-    """Where 0.4 d / sqrt(2 g H) exceeds the step the CFL condition and max_dt give, the run
-    is bit-identical to one without the start-up speed."""
+    """Where 0.4 d / (2 sqrt(g H)) exceeds the step the CFL condition and max_dt give, the
+    run is bit-identical to one without the start-up speed."""
     runs = []
     for factor in (None, 0.0):
         sim = Simulation(_tank(factor))
         infos = _steps(sim, 25)
         runs.append((sim.state.position.copy(), [info["dt"] for info in infos]))
-    assert 0.4 * 0.02 / np.sqrt(2.0 * G * 0.4) > 0.002
+    assert 0.4 * 0.02 / (2.0 * np.sqrt(G * 0.3)) > 0.002
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert runs[0][1] == runs[1][1]
 
