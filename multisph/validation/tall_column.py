@@ -1,21 +1,22 @@
 """Tall water column: the default ``[time]`` control against a run with max_dt = 0.5 ms.
 
-The scene is Martin & Moyce's 2D dam break (1952, Phil. Trans. R. Soc. A 244, 312-324): a
-column of water a = 0.146 m wide and 2a high released in a tank 5.6 a long, DFSPH (Bender &
-Koschier 2017) with XSPH smoothing, on Akinci et al. 2012 walls. The surge front is
-Z = x_front / a against T = t sqrt(2 g / a).
+The scene has the geometry of Martin & Moyce's 2D dam break (1952, Phil. Trans. R. Soc. A
+244, 312-324), a column of water a wide and 2a high released in a tank 5.6 a long, here with
+a = 0.146 m: DFSPH (Bender & Koschier 2017) with XSPH smoothing, on Akinci et al. 2012 walls.
+The surge front is Z = x_front / a against T = t sqrt(2 g / a).
 
-A column of water at rest has no velocity for the CFL condition to act on, so without a
-start-up rule its first steps are max_dt = 5 ms long; the density solve then leaves the rows
-over the floor compressed, and removing that compression kicks the column (160 rows: a
-blow-up; 80 rows: a front 11-17 % ahead). The case checks that the default time-step control
-(the CFL condition of Koschier et al. 2019 eq. 17 with the start-up speed sqrt(2 g H) of
+A column of water at rest gives the CFL condition no speed to act on, so without a start-up
+rule its first steps are max_dt = 5 ms long; the density solve then leaves the rows over the
+floor compressed, and removing that compression kicks the column (with [time] startup_speed
+= 0: 160 rows blow up at step 18, and with 80 rows the front runs 11-17 % ahead). The case
+checks that the default time-step control (the CFL condition of Koschier et al. 2019 eq. 17
+with the start-up speed 2 sqrt(g H) of
 :meth:`multisph.simulation.Simulation.choose_time_step`) runs the column at 40, 80 and 160
 particles across without an unconverged solve or a blow-up, and that its front over
-1.1 <= T <= 2.7 stays within 2 % of the front of the same scene at max_dt = 0.5 ms, a step at
-which the front is converged (40 and 80 across agree to about 1 %). The 160-across column is
-compared with the 80-across reference: a 0.5 ms run at 160 across would cost more than the
-rest of the case together.
+1.1 <= T <= 2.7 stays within 2 % of the front of the same scene at max_dt = 0.5 ms (plain CFL
+condition, no start-up speed), a step at which the front is converged (40 and 80 across agree
+to about 1 %). The 160-across column is compared with the 80-across reference: a 0.5 ms run
+at 160 across would cost more than the rest of the case together.
 """
 
 from __future__ import annotations
