@@ -246,10 +246,10 @@ class Simulation:
         During the start-up, t < sqrt(2 H / g), the speed in the CFL condition is at least
         ``[time] startup_speed`` times 2 sqrt(g H), H the fluid's initial height: the front
         speed of the dam-break solution of the shallow-water equations (Ritter 1892, "Die
-        Fortpflanzung der Wasserwellen", Z. VDI 36; Stoker 1957, "Water Waves", sec. 10.8),
-        the largest speed a body of water of height H reaches when it is released from rest
-        (its free fall over H, sqrt(2 g H), is the speed scale Monaghan 1994, J. Comput.
-        Phys. 110, sec. 4, gives the time step of his dam breaks).
+        Fortpflanzung der Wasserwellen", Z. VDI 36; Stoker 1957, "Water Waves"), the largest
+        speed in that solution of a body of water of height H released from rest (the free
+        fall over H, sqrt(2 g H), is the speed scale Monaghan 1994, "Simulating free surface
+        flows with SPH", J. Comput. Phys. 110, takes for his dam breaks).
 
         Without it a fluid released at rest starts at dt = max_dt, since nothing moves yet.
         A projection solver (Bender & Koschier 2017, DFSPH; Ihmsen et al. 2014, IISPH) then

@@ -14,9 +14,8 @@ with the start-up speed 2 sqrt(g H) of
 :meth:`multisph.simulation.Simulation.choose_time_step`) runs the column at 40, 80 and 160
 particles across without an unconverged solve or a blow-up, and that its front over
 1.1 <= T <= 2.7 stays within 2 % of the front of the same scene at max_dt = 0.5 ms (plain CFL
-condition, no start-up speed), a step at which the front is converged (40 and 80 across agree
-to about 1 %). The 160-across column is compared with the 80-across reference: a 0.5 ms run
-at 160 across would cost more than the rest of the case together.
+condition, no start-up speed), a step at which the front is converged (40, 80 and 160 across
+agree to about 1 %).
 """
 
 from __future__ import annotations
@@ -107,7 +106,7 @@ def _plot(runs: dict, references: dict):
     for across, run in runs.items():
         ax.plot(T_POINTS, run["Z"], "-o", ms=3, label=f"{across} across, default [time]")
     for across, run in references.items():
-        ax.plot(T_POINTS, run["Z"], "k--" if across == max(references) else "k:",
+        ax.plot(T_POINTS, run["Z"], "k" + {40: ":", 80: "--"}.get(across, "-."), lw=1,
                 label=f"{across} across, max_dt = {1e3 * REFERENCE_DT:g} ms")
     ax.set_xlabel("T = t sqrt(2 g / a)")
     ax.set_ylabel("Z = x_front / a")
@@ -118,28 +117,28 @@ def _plot(runs: dict, references: dict):
 
 @case("tall_column", "Tall water column: default time step control",
       reference="Martin & Moyce 1952 geometry; CFL condition Koschier et al. 2019 eq. 17 "
-                "with the start-up speed sqrt(2 g H) (Monaghan 1994)",
-      expected_seconds=3600.0, quick_seconds=60.0)
+                "with the start-up speed 2 sqrt(g H) (Ritter 1892)",
+      expected_seconds=450.0, quick_seconds=10.0)
 def run(quick: bool) -> CaseResult:
     resolutions = QUICK_RESOLUTIONS if quick else RESOLUTIONS
-    reference_resolutions = QUICK_RESOLUTIONS if quick else (40, 80)
     # the plain CFL condition at max_dt = 0.5 ms, without the start-up speed
     references = {n: run_column(column_scene(n, max_dt=REFERENCE_DT, startup_speed=0.0))
-                  for n in reference_resolutions}
+                  for n in resolutions}
     runs = {n: run_column(column_scene(n)) for n in resolutions}
     figures = []
     for n, result in runs.items():
-        ref_n = n if n in references else max(references)
-        deviation = front_deviation(result["Z"], references[ref_n]["Z"])
+        reference = references[n]
+        deviation = front_deviation(result["Z"], reference["Z"])
         figures += [
             Figure(f"unconverged density solves, {n} across", result["unconverged"], 0, "<=",
                    note="solves stopped at max_iterations above max_density_error"),
             Figure(f"blow-up, {n} across", result["blowup"], 0, "<=", note=result["error"]),
             Figure(f"front deviation, {n} across", deviation, DEVIATION_LIMIT, "<", "%",
                    note=f"max |Z / Z_ref - 1| over {T_POINTS[0]:g} <= T <= {T_POINTS[-1]:g}, "
-                        f"Z_ref: {ref_n} across at max_dt = {1e3 * REFERENCE_DT:g} ms"),
+                        f"Z_ref: max_dt = {1e3 * REFERENCE_DT:g} ms, "
+                        f"{reference['unconverged']} unconverged solves"),
             Figure(f"steps, {n} across", result["steps"],
-                   note=f"reference: {references[ref_n]['steps']} steps"),
+                   note=f"reference: {reference['steps']} steps"),
             Figure(f"wall time, {n} across", result["wall"], unit="s"),
         ]
     setup = (f"DFSPH, XSPH 0.01, a = {WIDTH} m, {', '.join(map(str, resolutions))} particles "
