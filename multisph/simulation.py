@@ -137,6 +137,7 @@ class Simulation:
         self.timings = {"neighbors": 0.0, "pressure": 0.0, "divergence": 0.0, "other": 0.0}
         self.last_step: dict = {}
         self.max_speed_bound = sim["max_speed"] or self._default_speed_bound()
+        self.startup_speed, self.startup_duration = self._startup(t["startup_speed"])
         self.dt = self.fixed_dt if self.time_mode == "fixed" else self.max_dt
         self.dt = min(self.dt, self.viscosity.time_step_limit(self),
                       self.solver.time_step_limit(self))
@@ -154,6 +155,17 @@ class Simulation:
         v0 = float(np.max(np.linalg.norm(self.state.velocity, axis=1))) if self.state.count else 0
         v0 = max([v0] + [e.speed for e in self.emitters])
         return 20.0 * (np.sqrt(2.0 * g * extent) + v0) + 1.0
+
+    def _startup(self, factor: float) -> tuple[float, float]:
+        """The start-up speed of the CFL condition, ``factor`` 2 sqrt(g H), and how long it
+        holds, sqrt(2 H / g): H is the initial fluid's extent along gravity plus one particle
+        diameter (see :meth:`choose_time_step`). (0, 0) without gravity or initial fluid."""
+        g = float(np.linalg.norm(self.gravity))
+        if factor == 0.0 or g == 0.0 or self.state.count == 0:
+            return 0.0, 0.0
+        depth = self.state.position.astype(np.float64) @ (self.gravity.astype(np.float64) / g)
+        height = float(depth.max() - depth.min()) + self.particle_diameter
+        return factor * 2.0 * float(np.sqrt(g * height)), float(np.sqrt(2.0 * height / g))
 
     def scratch(self, name: str, like: np.ndarray) -> np.ndarray:
         """A work array shaped like ``like``, kept across steps (reallocated on size change)."""
@@ -231,12 +243,39 @@ class Simulation:
             model.add_acceleration(self)
 
     def choose_time_step(self) -> float:
-        """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits."""
+        """CFL time step dt = lambda 0.4 d / max|v + a dt| (tutorial eq. 17), within limits.
+
+        During the start-up, t < sqrt(2 H / g), the speed in the CFL condition is at least
+        ``[time] startup_speed`` times 2 sqrt(g H), H the fluid's initial height: the front
+        speed of the dam-break solution of the shallow-water equations (Ritter 1892, "Die
+        Fortpflanzung der Wasserwellen", Z. VDI 36; Stoker 1957, "Water Waves"), the largest
+        speed in that solution of a body of water of height H released from rest (the free
+        fall over H, sqrt(2 g H), is the speed scale Monaghan 1994, "Simulating free surface
+        flows with SPH", J. Comput. Phys. 110, takes for his dam breaks).
+
+        Without it a fluid released at rest starts at dt = max_dt, since nothing moves yet.
+        A projection solver (Bender & Koschier 2017, DFSPH; Ihmsen et al. 2014, IISPH) then
+        has to build the hydrostatic pressure of the whole height at once, and its Jacobi
+        iteration carries the pressure about one support radius per iteration. Its tolerance
+        is a mean density error, met while the few rows over the floor of a tall column are
+        still compressed; the next steps remove that compression within one step, that is
+        with a velocity of the compression times d / dt, and kick the column (measured on a
+        2D column 0.146 m wide and twice as high, default [time] otherwise: with 160 rows it
+        blew up at step 18; with 80 rows its surge front ran 11-17 % ahead of the run at
+        max_dt = 0.5 ms). Shortening a step after its solve failed does not help there: the
+        compression is already in the positions, and a shorter step removes it faster (a
+        stronger kick). The start-up speed keeps the first steps at 0.2 d / sqrt(g H);
+        after sqrt(2 H / g), the time of a free fall over H, the flow has reached that speed
+        (a dam break) or its pressure field is built (a tank at rest), and the plain CFL
+        condition applies (multisph.validation.tall_column checks the column).
+        """
         if self.time_mode == "fixed":
             dt = self.fixed_dt
         else:
             vmax = max_predicted_speed(self.state.velocity, self.state.acceleration,
                                        self.dtype(self.dt)) if self.state.count else 0.0
+            if self.time < self.startup_duration:
+                vmax = max(vmax, self.startup_speed)
             dt = self.max_dt
             if vmax > 0.0:
                 dt = self.cfl_factor * 0.4 * self.particle_diameter / vmax

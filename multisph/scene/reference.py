@@ -137,9 +137,13 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
         "cfl_factor": "The CFL factor lambda; it also scales WCSPH's acoustic limit.",
         "min_dt": "Smallest CFL step in s; at most `max_dt`.",
         "max_dt": (
-            "Largest CFL step in s. Tall columns at fine resolution need a smaller one (see "
-            "[limitations](../README.md#limitations))."),
+            "Largest CFL step in s."),
         "dt": "The step of `mode = \"fixed\"` in s (required there).",
+        "startup_speed": (
+            "During the first sqrt(2 H / g) of a run (H: the initial fluid's height along "
+            "gravity), the speed in the CFL condition is at least this multiple of "
+            "2 sqrt(g H), the front speed of Ritter's dam-break solution, so that a column "
+            "released at rest does not start at `max_dt`. 0: off."),
     },
     "pressure": {
         "solver": (

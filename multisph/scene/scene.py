@@ -61,6 +61,10 @@ TIME_KEYS = {
     "min_dt": ("float", 1e-6, (1e-12, 1e3)),
     "max_dt": ("float", 0.005, (1e-12, 1e3)),
     "dt": ("float", None, (1e-12, 1e3)),
+    # mode cfl: during the first sqrt(2 H / g) the speed of the CFL condition is at least
+    # this multiple of 2 sqrt(g H), H the initial fluid's height (Simulation.choose_time_step);
+    # 0: off
+    "startup_speed": ("float", 1.0, (0.0, 10.0)),
 }
 OUTPUT_KEYS = {
     # one frame per 1000 s up to a million per second: the frame schedule's tolerance is
