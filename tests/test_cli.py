@@ -262,15 +262,17 @@ def test_blow_up_exits_3_and_keeps_last_good_outputs(tmp_path, capsys):
 
 
 def test_unconverged_pressure_solve_is_warned_and_logged(tmp_path, capsys):
-    """A tall 2D column (100 rows) at the default max_dt = 5 ms: the second step's density
-    solve stops at max_iterations above its tolerance (measured: 0.064 % after 100
-    iterations, tolerance 0.05 %), and the run says so once, with the step, the error and what
-    to change, and counts it in log.csv. At max_dt = 1 ms it converges and says nothing."""
+    """A tall 2D column (100 rows) at max_dt = 5 ms without the start-up speed ([time]
+    startup_speed = 0; the default keeps the first steps short enough to converge): the second
+    step's density solve stops at max_iterations above its tolerance (measured: 0.064 % after
+    100 iterations, tolerance 0.05 %), and the run says so once, with the step, the error and
+    what to change, and counts it in log.csv. At max_dt = 1 ms it converges and says
+    nothing."""
 
     def tall_column(max_dt):
         def edit(d):
             d["simulation"].update(particle_radius=0.0025, end_time=0.015)
-            d["time"] = {"max_dt": max_dt}
+            d["time"] = {"max_dt": max_dt, "startup_speed": 0.0}
             d["viscosity"] = {"method": "xsph", "xsph_factor": 0.01}
             d["fluid_blocks"][0].update(min=[0.0, 0.0], max=[0.25, 0.5])
             d["boundaries"][0].update(min=[0.0, 0.0], max=[1.4, 0.75], layers=2)
