@@ -55,7 +55,7 @@ class Figure:
     def limit_text(self) -> str:
         if self.limit is None:
             return "reported"
-        op = "|x| <" if self.op == "abs<" else self.op
+        op = "abs <" if self.op == "abs<" else self.op
         return f"{op} {self.limit:.4g}{(' ' + self.unit) if self.unit else ''}"
 
 

@@ -54,7 +54,7 @@ def test_report_files_and_exit_status(fake_cases, tmp_path, capsys):
         assert (tmp_path / name).is_file(), name
     md = (tmp_path / "report.md").read_text()
     assert "| good | A good case | 1 / 1 | none |" in md
-    assert "| error | 0.02 | |x| < 0.05 | pass |" in md
+    assert "| error | 0.02 | abs < 0.05 | pass |" in md
     assert "data:image/png;base64," in (tmp_path / "report.html").read_text()
     # a figure beyond its limit: exit 1, FAIL in the table, the value in the summary
     assert cli.main(["validate", "bad", "--out", str(tmp_path)]) == 1
@@ -66,7 +66,7 @@ def test_report_files_and_exit_status(fake_cases, tmp_path, capsys):
     assert cases["good"]["mode"] == "quick" and cases["bad"]["mode"] == "full"
     table = readme_table(tmp_path / "results.json")
     assert "| A bad case | 0 / 1 | speed | 3 m/s | < 2 m/s | FAIL |" in table
-    assert "| A good case | 1 / 1 | error | 0.02 | |x| < 0.05 | pass |" in table
+    assert "| A good case | 1 / 1 | error | 0.02 | abs < 0.05 | pass |" in table
 
 
 def test_a_case_that_raises_is_a_failed_case(fake_cases, tmp_path):
