@@ -11,8 +11,8 @@ if TYPE_CHECKING:
 class PressureSolver:
     """The time step of every solver, with the hooks in which the solvers differ.
 
-    :meth:`step` is the skeleton (Koschier et al. 2019, tutorial sec. 3, as SPlisHSPlasH's
-    ``TimeStep`` classes): :meth:`solve_divergence` on the current velocities, the
+    :meth:`step` is the skeleton (the simulation loop of Bender & Koschier 2017, as in
+    SPlisHSPlasH's ``TimeStep`` classes): :meth:`solve_divergence` on the current velocities, the
     non-pressure accelerations of the simulation's effects, :meth:`explicit_pressure` into
     the accelerations, the time step, v += dt a, :meth:`solve_pressure` on the predicted
     velocities, the effects' velocity corrections and the position update. A solver overrides

@@ -160,8 +160,8 @@ class DFSPH(PressureSolver):
                 return iterations, error
 
     def solve_divergence(self, sim: Simulation) -> int:
-        """The divergence-free solve on the velocities of the last step's dt (Bender &
-        Koschier 2017, alg. 2), or no divergence stiffness when it is off."""
+        """The divergence-free solve on the velocities, with the last step's dt (Bender &
+        Koschier 2017), or no divergence stiffness when it is off."""
         if not self.divergence_solver:
             sim.state.divergence_stiffness[:] = 0.0
             return 0
