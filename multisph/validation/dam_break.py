@@ -5,8 +5,10 @@ surge front Z = x_front / a against T = t sqrt(2 g / a) (``data/dam_break_martin
 copied from the project's reference folder). The experiment's release is late (the gate takes
 time to lift), so the simulated front leads the data by a constant start delay; the check
 compares the front's speed, the least-squares slope dZ/dT over the data points with
-1.2 <= T <= 3.0, within 10 % of the data's slope over the same points. The start delay dT (the
-data reach the simulated front dT later) is reported, not judged.
+1.2 <= T <= 3.0, within 10 % of the data's slope over the same points, and the front itself
+against SPlisHSPlasH 2.19.0's on the same scene (within 5 % for 1 <= T <= 3; run now when
+``benchmarks/.venv-splash`` is there, else its recorded run). The start delay dT (the data
+reach the simulated front dT later) is reported, not judged.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from multisph import Scene, Simulation
 from multisph.validation.case import CaseResult, Figure, case
 
 DATA = Path(__file__).resolve().parent / "data" / "dam_break_martin_moyce_1952.csv"
+# SPlisHSPlasH 2.19.0's front on the same scene at r = 0.005 (the file says how it was made)
+PEER_DATA = Path(__file__).resolve().parent / "data" / "dam_break_splishsplash_r0.005.csv"
 A = 0.25  # column width, m
 G = 9.81
 SLOPE_WINDOW = (1.2, 3.0)  # T range of the slope check
@@ -106,6 +110,12 @@ PEER_LIMIT = 0.05
 PEER_WINDOW = (1.0, 3.0)
 
 
+def stored_peer_fronts() -> dict:
+    """SPlisHSPlasH's front at r = 0.005 as recorded in ``PEER_DATA``."""
+    points = np.loadtxt(PEER_DATA, delimiter=",", comments="#", skiprows=7)
+    return {"T": points[:, 0], "Z": points[:, 1]}
+
+
 def peer_fronts(radius: float = 0.005) -> dict | None:
     """SPlisHSPlasH's front on the same scene (Akinci boundary particles, the same lattice and
     settings), from ``benchmarks/martin_moyce_peer.py`` of a source checkout, interpolated at
@@ -172,20 +182,22 @@ def run_case(quick: bool) -> CaseResult:
             Figure(f"{label}: particles removed", run["removed"], 0, "<="),
             Figure(f"{label}: run time", time.perf_counter() - start, unit="s"),
         ]
-    peer = None if quick else peer_fronts()
-    if peer is None:
-        figures.append(Figure("SPlisHSPlasH front, 25 across: not run", float("nan"),
-                              note="needs a source checkout with benchmarks/.venv-splash "
-                                   "(python benchmarks/martin_moyce_peer.py makes it)"))
-    else:
-        ours = runs["DFSPH, 25 across"]
-        Z_ours = np.interp(peer["T"], ours["T"], ours["Z"])
-        deviation = Z_ours / peer["Z"] - 1.0
-        figures.append(Figure("DFSPH, 25 across: front against SPlisHSPlasH's (largest)",
-                              float(deviation[np.argmax(np.abs(deviation))]), PEER_LIMIT,
-                              "abs<", note="T = " + ", ".join(f"{t:.2f}" for t in peer["T"])
-                              + "; " + ", ".join(f"{d:+.1%}" for d in deviation)))
-        runs["SPlisHSPlasH 2.19.0 (Akinci), 25 across"] = peer
+    peer, source = (None if quick else peer_fronts()), "run now"
+    if peer is None:  # no SPlisHSPlasH here: its recorded run of the same scene
+        peer, source = stored_peer_fronts(), f"recorded in {PEER_DATA.name}"
+    ours = runs["DFSPH, 25 across"]
+    Z_ours = np.interp(peer["T"], ours["T"], ours["Z"])
+    deviation = Z_ours / peer["Z"] - 1.0
+    figures.append(Figure("DFSPH, 25 across: front against SPlisHSPlasH's (largest)",
+                          float(deviation[np.argmax(np.abs(deviation))]), PEER_LIMIT,
+                          "abs<", note="T = " + ", ".join(f"{t:.2f}" for t in peer["T"])
+                          + "; " + ", ".join(f"{d:+.1%}" for d in deviation)
+                          + f"; SPlisHSPlasH {source}"))
+    data_slope = slope(peer["T"], window_points()[:, 1])
+    figures.append(Figure("SPlisHSPlasH, 25 across: slope dZ/dT against the data's",
+                          slope(peer["T"], peer["Z"]) / data_slope - 1.0,
+                          note="the peer's own figure, not judged"))
+    runs["SPlisHSPlasH 2.19.0 (Akinci), 25 across"] = peer
     return CaseResult(figures, setup="column 0.25 x 0.5 m in a 1.4 x 0.75 m box, XSPH 0.01, "
                       "default tolerances; " + "; ".join(s[0] for s in setups),
                       plots=[("Surge front Z(T)", _plot(runs))])
