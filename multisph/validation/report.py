@@ -186,7 +186,7 @@ def _html(cases: dict, rows, header, out: Path) -> str:
 
 def readme_table(results_json: str | Path) -> str:
     """The README's validation summary from a results.json: one line per case with its worst
-    judged figure against its limit (the first failed one, else the one nearest its limit)."""
+    judged figure against its limit (the one furthest beyond it, else the one nearest it)."""
     cases = _load(Path(results_json))
     lines = ["| case | figures passed | worst figure | value | limit | result |",
              "|---|---|---|---|---|---|"]
@@ -197,12 +197,14 @@ def readme_table(results_json: str | Path) -> str:
         failed = [f for f in judged if not f.passed]
 
         def closeness(f: Figure) -> float:
+            """value over limit (limit over value for lower bounds): 1 at the limit."""
             value = abs(f.value) if f.op == "abs<" else f.value
-            if f.op in (">", ">="):
-                return f.limit / value if value else float("inf")
-            return value / f.limit if f.limit else float("inf")
+            low, high = (value, f.limit) if f.op in (">", ">=") else (f.limit, value)
+            if low == 0.0:
+                return float("inf") if high > 0.0 else 0.0
+            return high / low
 
-        worst = failed[0] if failed else max(judged, key=closeness)
+        worst = max(failed or judged, key=closeness)
         lines.append(f"| {entry['title']} | {len(judged) - len(failed)} / {len(judged)} | "
                      f"{worst.name} | {_value(worst)} | {worst.limit_text} | "
                      f"{_status(worst.passed)} |")
