@@ -17,25 +17,10 @@ import pytest
 
 from multisph import Scene, SceneError, Simulation
 from multisph.boundary import sample_boundaries
+from multisph.validation.couette import NU, F, L, half_poiseuille
 
-NU = 1.0e-6
-L = 1.0e-3
-F = 2.0e-4
 ROWS = 16  # particle rows across the channel
 END = 0.6  # s, 1.5 times the decay time 4 L^2 / (pi^2 nu) of the slowest mode
-
-
-def half_poiseuille(y, t, terms=200):
-    """u(y, t) above, and its derivative du/dy."""
-    u = F / (2.0 * NU) * y * (2.0 * L - y)
-    dudy = F / NU * (L - y)
-    for n in range(terms):
-        k = 2 * n + 1
-        a = 16.0 * F * L**2 / (NU * np.pi**3 * k**3) * np.exp(-(k**2) * np.pi**2 * NU * t
-                                                              / (4.0 * L**2))
-        u = u - a * np.sin(k * np.pi * y / (2.0 * L))
-        dudy = dudy - a * k * np.pi / (2.0 * L) * np.cos(k * np.pi * y / (2.0 * L))
-    return u, dudy
 
 
 def channel(floor="no_slip", lid="free_slip", rows=ROWS, viscosity_boundary=None,
