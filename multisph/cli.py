@@ -312,7 +312,7 @@ def _cmd_validate(args) -> int:
 
     if args.list_cases:
         for spec in load_cases().values():
-            print(f"{spec.name:26s} {spec.title} (full about {spec.expected_seconds / 60:.0f} "
+            print(f"{spec.name:26s} {spec.title} (full about {spec.expected_seconds / 60:.1f} "
                   f"min, quick {spec.quick_seconds / 60:.1f} min)")
         return EXIT_OK
     if str(args.out) in ("", "."):

@@ -145,7 +145,7 @@ def _plot(runs: dict):
 
 
 @case("hydrostatic", "Hydrostatic tank", "hydrostatics: p(y) = rho0 g (H - y)",
-      expected_seconds=300.0, quick_seconds=40.0)
+      expected_seconds=60.0, quick_seconds=20.0)
 def run_case(quick: bool) -> CaseResult:
     runs, figures = {}, []
     for name in SOLVERS:

@@ -312,16 +312,17 @@ def _run_matrix(matrix: dict, settle_time: float) -> CaseResult:
                       plots=plots)
 
 
-# one validation case per solver variant, so that the report shows a line each
+# one validation case per solver variant, so that the report shows a line each; the run
+# times are those measured on the 2-core reference machine
 VARIANTS = {
-    "two_layer": ("dfsph", "DFSPH", 900.0),
-    "two_layer_iisph": ("iisph", "IISPH", 1500.0),
-    "two_layer_wcsph": ("wcsph_sound_speed", "WCSPH (one speed of sound)", 2400.0),
-    "two_layer_hu_adams": ("dfsph_hu_adams", "DFSPH, Hu & Adams pair pressure", 900.0),
-    "two_layer_wcsph_hu_adams": ("wcsph_hu_adams", "WCSPH, Hu & Adams pair pressure", 900.0),
-    "two_layer_adami": ("dfsph_adami", "DFSPH, adami2012 wall pressure", 900.0),
+    "two_layer": ("dfsph", "DFSPH", 240.0),
+    "two_layer_iisph": ("iisph", "IISPH", 300.0),
+    "two_layer_wcsph": ("wcsph_sound_speed", "WCSPH (one speed of sound)", 900.0),
+    "two_layer_hu_adams": ("dfsph_hu_adams", "DFSPH, Hu & Adams pair pressure", 60.0),
+    "two_layer_wcsph_hu_adams": ("wcsph_hu_adams", "WCSPH, Hu & Adams pair pressure", 90.0),
+    "two_layer_adami": ("dfsph_adami", "DFSPH, adami2012 wall pressure", 60.0),
     "two_layer_hu_adams_adami": ("dfsph_hu_adams_adami",
-                                 "DFSPH, Hu & Adams pair and adami2012 walls", 900.0),
+                                 "DFSPH, Hu & Adams pair and adami2012 walls", 60.0),
 }
 
 

@@ -85,7 +85,7 @@ def test_unknown_case_and_listing(fake_cases, tmp_path, capsys):
     assert not (tmp_path / "results.json").exists()
     assert cli.main(["validate", "--list"]) == 0
     out = capsys.readouterr().out
-    assert "good" in out and "A bad case (full about 0 min, quick 0.0 min)" in out
+    assert "good" in out and "A bad case (full about 0.3 min, quick 0.0 min)" in out
 
 
 def test_every_physics_case_is_registered():
