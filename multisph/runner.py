@@ -109,7 +109,10 @@ def unconverged_message(sim: Simulation, info: dict) -> str:
             f"[pressure] max_iterations = {solver.max_iterations} with a mean density error of "
             f"{100.0 * info['density_error']:.3g} % (max_density_error = "
             f"{100.0 * solver.max_density_error:.3g} %); the fluid is compressed there. If "
-            "this repeats, reduce [time] max_dt or raise max_iterations")
+            "this repeats, reduce [time] max_dt or raise max_iterations"
+            + ("" if sim.startup_speed > 0.0 or not sim.gravity.any() else
+               " (or leave [time] startup_speed at its default 1: a column released at rest "
+               "then starts with short steps)"))
 
 
 def lattice_neighbors(dim: int, support_factor: float) -> float:

@@ -286,6 +286,8 @@ def test_unconverged_pressure_solve_is_warned_and_logged(tmp_path, capsys):
     assert len(warnings) == 1, err
     assert "step 2 " in warnings[0] and "max_iterations = 100" in warnings[0], warnings
     assert "max_density_error = 0.05 %" in warnings[0] and "max_dt" in warnings[0], warnings
+    # the start-up speed is off here, and the warning points to it
+    assert "startup_speed at its default 1" in warnings[0], warnings
     assert sum(int(r["unconverged_solves"]) for r in read_log(out_dir)) >= 1
 
     out_dir = tmp_path / "out_small_steps"
