@@ -21,6 +21,7 @@ from multisph.runner import (
     RunError,
     build_simulation,
     file_stem,
+    format_bytes,
     lattice_neighbors,
     run_scene,
 )
@@ -153,14 +154,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _bytes(n: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB"):
-        if n < 1024.0 or unit == "GiB":
-            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
-        n /= 1024.0
-    raise AssertionError
-
-
 def describe(scene: Scene) -> list[str]:
     """The lines ``multisph info`` prints."""
     sim = build_simulation(scene)
@@ -221,8 +214,9 @@ def describe(scene: Scene) -> list[str]:
     pairs = n_total * per_particle + n_boundary * per_particle / 2.0  # walls: half-space of fluid
     neighbor_bytes = pairs * (4 + itemsize * dim) + 2 * 8 * (n_total + 1)
     total = state_bytes + boundary_bytes + neighbor_bytes
-    lines.append(f"memory estimate: {_bytes(total)} (fluid state {_bytes(state_bytes)}, "
-                 f"boundary {_bytes(boundary_bytes)}, neighbour lists {_bytes(neighbor_bytes)} "
+    size = format_bytes
+    lines.append(f"memory estimate: {size(total)} (fluid state {size(state_bytes)}, "
+                 f"boundary {size(boundary_bytes)}, neighbour lists {size(neighbor_bytes)} "
                  f"for ~{per_particle:.0f} neighbours per particle, {4 + itemsize * dim} bytes "
                  "per pair)")
     return lines

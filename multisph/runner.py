@@ -289,7 +289,8 @@ def check_resources(scene: Scene, end_time: float | None = None) -> Estimate:
         raise SceneError(
             f"{source}: {where} {key} = {value!r}: the scene needs ~{est.fluid + est.emitted:.3g} "
             f"fluid and ~{est.boundary:.3g} boundary particles (~{count:.3g} from this entry) "
-            f"and ~{_bytes(est.bytes)} of memory, more than the {_bytes(memory)} available; "
+            f"and ~{format_bytes(est.bytes)} of memory, more than the {format_bytes(memory)} "
+            "available; "
             f"{fix}")
     if not est.pair_tests <= MAX_PAIR_TESTS:
         raise SceneError(
@@ -300,7 +301,8 @@ def check_resources(scene: Scene, end_time: float | None = None) -> Estimate:
     return est
 
 
-def _bytes(n: float) -> str:
+def format_bytes(n: float) -> str:
+    """A byte count in B, KiB, MiB, GiB or TiB, three significant digits."""
     for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
         if n < 1024.0 or unit == "TiB":
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.3g} {unit}"

@@ -255,27 +255,12 @@ class Simulation:
 
         During the start-up, t < sqrt(2 H / g), the speed in the CFL condition is at least
         ``[time] startup_speed`` times 2 sqrt(g H), H the fluid's initial height: the front
-        speed of the dam-break solution of the shallow-water equations (Ritter 1892, "Die
-        Fortpflanzung der Wasserwellen", Z. VDI 36; Stoker 1957, "Water Waves"), the largest
-        speed in that solution of a body of water of height H released from rest (the free
-        fall over H, sqrt(2 g H), is the speed scale Monaghan 1994, "Simulating free surface
-        flows with SPH", J. Comput. Phys. 110, takes for his dam breaks).
-
-        Without it a fluid released at rest starts at dt = max_dt, since nothing moves yet.
-        A projection solver (Bender & Koschier 2017, DFSPH; Ihmsen et al. 2014, IISPH) then
-        has to build the hydrostatic pressure of the whole height at once, and its Jacobi
-        iteration carries the pressure about one support radius per iteration. Its tolerance
-        is a mean density error, met while the few rows over the floor of a tall column are
-        still compressed; the next steps remove that compression within one step, that is
-        with a velocity of the compression times d / dt, and kick the column (measured on a
-        2D column 0.146 m wide and twice as high, default [time] otherwise: with 160 rows it
-        blew up at step 18; with 80 rows its surge front ran 11-17 % ahead of the run at
-        max_dt = 0.5 ms). Shortening a step after its solve failed does not help there: the
-        compression is already in the positions, and a shorter step removes it faster (a
-        stronger kick). The start-up speed keeps the first steps at 0.2 d / sqrt(g H);
-        after sqrt(2 H / g), the time of a free fall over H, the flow has reached that speed
-        (a dam break) or its pressure field is built (a tank at rest), and the plain CFL
-        condition applies (multisph.validation.tall_column checks the column).
+        speed of the shallow-water dam-break solution (Ritter 1892, Z. VDI 36; Stoker 1957,
+        "Water Waves"). A fluid released at rest would otherwise start at max_dt, where a
+        projection solver (Bender & Koschier 2017; Ihmsen et al. 2014) meets its mean-error
+        tolerance with the floor rows of a tall column still compressed, and the next step
+        kicks the column; docs/methods.md (time stepping) gives the measurements and
+        multisph.validation.tall_column checks it.
         """
         if self.time_mode == "fixed":
             dt = self.fixed_dt

@@ -18,13 +18,9 @@ CASE_MODULES = ("hydrostatic", "poiseuille", "taylor_green", "dam_break", "tall_
 
 
 def load_cases() -> dict[str, Case]:
-    """Import every case module that exists and return the registry."""
+    """Import every case module (each registers its cases) and return the registry."""
     for name in CASE_MODULES:
-        try:
-            importlib.import_module(f"multisph.validation.{name}")
-        except ModuleNotFoundError as error:
-            if error.name != f"multisph.validation.{name}":
-                raise
+        importlib.import_module(f"multisph.validation.{name}")
     return CASES
 
 

@@ -30,6 +30,8 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from multisph.validation.case import CaseResult, Figure, case
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 # Examples are coarsened to at most this many particles before mutating, so a mutation's
@@ -423,23 +425,18 @@ def fuzz(seed: int, count: int, run_count: int = 0, workdir: str | Path | None =
     return problems
 
 
-def _register() -> None:
-    from multisph.validation.case import CaseResult, Figure, case
+@case("fuzz", "Scene fuzzing: malformed scenes are refused cleanly",
+      "mutations of examples/*.toml through 'multisph info' and 'multisph run'",
+      expected_seconds=240.0, quick_seconds=30.0)
+def run_case(quick: bool) -> CaseResult:
+    count, runs = (300, 10) if quick else (3000, 100)
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="multisph-fuzz-") as tmp:
+        problems = fuzz(seed=7, count=count, run_count=runs, workdir=tmp)
+    return CaseResult(
+        [Figure("problems (traceback, hang, stray file, refusal without a key)",
+                len(problems), 0, "<=", note="; ".join(problems[:3])[:300]),
+         Figure("run time", time.perf_counter() - start, unit="s")],
+        setup=f"seed 7, {count} mutations through info, {runs} of them through run "
+              "--until 0.002")
 
-    @case("fuzz", "Scene fuzzing: malformed scenes are refused cleanly",
-          "mutations of examples/*.toml through 'multisph info' and 'multisph run'",
-          expected_seconds=240.0, quick_seconds=30.0)
-    def run_case(quick: bool) -> CaseResult:
-        count, runs = (300, 10) if quick else (3000, 100)
-        start = time.perf_counter()
-        with tempfile.TemporaryDirectory(prefix="multisph-fuzz-") as tmp:
-            problems = fuzz(seed=7, count=count, run_count=runs, workdir=tmp)
-        return CaseResult(
-            [Figure("problems (traceback, hang, stray file, refusal without a key)",
-                    len(problems), 0, "<=", note="; ".join(problems[:3])[:300]),
-             Figure("run time", time.perf_counter() - start, unit="s")],
-            setup=f"seed 7, {count} mutations through info, {runs} of them through run "
-                  "--until 0.002")
-
-
-_register()

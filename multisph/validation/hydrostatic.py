@@ -86,6 +86,16 @@ SOLVERS = {
 SPACING, SUPPORT = 2.0 * RADIUS, 4.0 * RADIUS
 
 
+def row_means(y: np.ndarray, values: np.ndarray, mask: np.ndarray,
+              spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mean height and mean value of the particles selected by ``mask`` in each particle
+    row (bins of one ``spacing`` in y), bottom to top."""
+    rows = np.floor(y / spacing).astype(int)
+    chosen = [mask & (rows == r) for r in np.unique(rows[mask])]
+    return (np.array([y[sel].mean() for sel in chosen]),
+            np.array([values[sel].mean() for sel in chosen]))
+
+
 def wall_rows(solver: dict, wall_pressure: str):
     """Settled tank with the given ``[boundary_handling] pressure``: the mean of
     p / rho0 g (H - y) and the mean distance from the wall face (in spacings) of the left,
@@ -130,10 +140,7 @@ def _plot(runs: dict):
     ax = fig.add_subplot()
     for name, run in runs.items():
         x, y = run["position"][:, 0], run["position"][:, 1]
-        away = (x > SUPPORT) & (x < WIDTH - SUPPORT)
-        rows = np.floor(y / SPACING).astype(int)
-        ys = [y[away & (rows == r)].mean() for r in np.unique(rows[away])]
-        ps = [run["pressure"][away & (rows == r)].mean() for r in np.unique(rows[away])]
+        ys, ps = row_means(y, run["pressure"], (x > SUPPORT) & (x < WIDTH - SUPPORT), SPACING)
         ax.plot(ps, ys, ".", label=name)
     surface = max(run["position"][:, 1].max() for run in runs.values()) + RADIUS
     grid = np.linspace(0.0, surface, 50)

@@ -23,6 +23,7 @@ import numpy as np
 
 from multisph import Scene, Simulation
 from multisph.validation.case import CaseResult, Figure, case
+from multisph.validation.hydrostatic import row_means
 
 RADIUS = 0.01
 SPACING = 2.0 * RADIUS
@@ -194,14 +195,9 @@ def layer_fits(result, support):
     y, p, m = result["position"][:, 1], result["pressure"], result["material"]
     surface, interface = _surface_and_interface(result, support)
     inside = _fit_region(result, support, surface, interface)
-    rows = np.floor(y / SPACING).astype(int)
     fits = {}
     for phase in (0, 1):
-        ys, ps = [], []
-        for row in np.unique(rows[inside & (m == phase)]):
-            sel = inside & (m == phase) & (rows == row)
-            ys.append(y[sel].mean())
-            ps.append(p[sel].mean())
+        ys, ps = row_means(y, p, inside & (m == phase), SPACING)
         slope, intercept = np.polyfit(ys, ps, 1)
         fits[phase] = (float(intercept), float(slope))
     return fits, interface, surface
@@ -274,16 +270,14 @@ def _pressure_plot(title: str, results: dict):
     fig = MplFigure(figsize=(6.4, 4.2), dpi=100)
     ax = fig.add_subplot()
     for ratio, (result, support) in results.items():
-        fits, interface, surface = layer_fits(result, support)
+        _, interface, surface = layer_fits(result, support)
         m = result["material"]
         heavy, light = (result["rest_density"][m == k][0] for k in (0, 1))
         scale = layered_pressure(np.array([0.0]), interface, surface, heavy, light)[0]
-        y = result["position"][:, 1]
-        rows = np.floor(y / SPACING).astype(int)
-        away = (result["position"][:, 0] > support) & (result["position"][:, 0] < WIDTH - support)
-        ys = [y[away & (rows == r)].mean() for r in np.unique(rows[away])]
-        ps = [result["pressure"][away & (rows == r)].mean() for r in np.unique(rows[away])]
-        line = ax.plot(np.array(ps) / scale, ys, ".", label=f"1:{ratio:g}")[0]
+        x, y = result["position"][:, 0], result["position"][:, 1]
+        ys, ps = row_means(y, result["pressure"], (x > support) & (x < WIDTH - support),
+                           SPACING)
+        line = ax.plot(ps / scale, ys, ".", label=f"1:{ratio:g}")[0]
         grid = np.linspace(0.0, surface, 100)
         ax.plot(layered_pressure(grid, interface, surface, heavy, light) / scale, grid, "--",
                 color=line.get_color(), lw=0.8)
