@@ -248,17 +248,15 @@ def _neighbor_pass(
             kernel_sum[i] = weighted
 
 
-# Particles per parallel work item of the list fill, and the candidate buffer of each item
+# Particles per parallel work item of the list fill, and the candidate buffers of each thread
 FILL_BLOCK = 64
 CANDIDATES = 1024
 
 
 @nb.njit(cache=True, inline="always")
-def _open_cells(x, y, z, dim, lower, inverse_cell_size, dims, cell_start):
-    """Neighbour-cell ranges of a point: x range, y range, z range, and the candidate count."""
-    c0 = _axis_cell(x, lower[0], inverse_cell_size[0], dims[0])
-    c1 = _axis_cell(y, lower[1], inverse_cell_size[1], dims[1])
-    c2 = _axis_cell(z, lower[2], inverse_cell_size[2], dims[2]) if dim == 3 else 0
+def _column_ranges(c0, c1, c2, dims, cell_start):
+    """Neighbour-cell ranges of cell (c0, c1, c2): x range, y range, z range, and the number
+    of candidates in them (9 cell columns; a 2D grid has one cell along z)."""
     x_lo, x_hi = max(c0 - 1, 0), min(c0 + 2, dims[0])
     y_lo, y_hi = max(c1 - 1, 0), min(c1 + 2, dims[1])
     z_lo, z_hi = max(c2 - 1, 0), min(c2 + 2, dims[2])
@@ -271,43 +269,76 @@ def _open_cells(x, y, z, dim, lower, inverse_cell_size, dims, cell_start):
 
 
 @nb.njit(cache=True, inline="always")
-def _open_select(i, xi, yi, zi, dim, source, dims, cell_start, order, h2, exclude_self, cells,
-                 out):
-    """Write the neighbours of i to ``out`` (sized for every candidate); returns their count.
-
-    No branch per candidate: every candidate is written and the write position advances only
-    for those within the support (about 15 % of them, in no predictable order). Against a
-    branch per candidate this halved the selection's cost (benchmark dam break, 60 k
-    particles: list fill 34 to 29 ms).
-    """
+def _gather_candidates(dim, source, dims, cell_start, order, cells, zero, cx, cy, cz, cj):
+    """Copy the candidates of a cell's 9 columns, in cell order, into contiguous buffers: their
+    coordinates (``cx``, ``cy``, ``cz``; z = ``zero`` in 2D) and indices (``cj``)."""
     x_lo, x_hi, y_lo, y_hi, z_lo, z_hi = cells
-    count = 0
+    m = 0
     for n0 in range(x_lo, x_hi):
         for n1 in range(y_lo, y_hi):
             column = (n0 * dims[1] + n1) * dims[2]
             for s in range(cell_start[column + z_lo], cell_start[column + z_hi]):
                 j = order[s]
-                dx = xi - source[j, 0]
-                dy = yi - source[j, 1]
-                dz = zi - source[j, 2] if dim == 3 else dx * 0
-                out[count] = j
-                count += (dx * dx + dy * dy + dz * dz < h2) & ((not exclude_self) | (j != i))
+                cj[m] = j
+                cx[m] = source[j, 0]
+                cy[m] = source[j, 1]
+                cz[m] = source[j, 2] if dim == 3 else zero
+                m += 1
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _squared_distances(xi, yi, zi, cx, cy, cz, total, d2):
+    """d2[m] = |x_i - x_m|^2 over the gathered candidates (contiguous buffers: the loop
+    vectorises)."""
+    for m in range(total):
+        dx = xi - cx[m]
+        dy = yi - cy[m]
+        dz = zi - cz[m]
+        d2[m] = dx * dx + dy * dy + dz * dz
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _count_within(xi, yi, zi, cx, cy, cz, total, h2):
+    """How many gathered candidates lie closer than h (vectorised)."""
+    count = np.int32(0)
+    for m in range(total):
+        dx = xi - cx[m]
+        dy = yi - cy[m]
+        dz = zi - cz[m]
+        count += np.int32(dx * dx + dy * dy + dz * dz < h2)
     return count
 
 
 @nb.njit(cache=True, inline="always")
-def _open_write(xi, yi, zi, dim, source, constants, kind, weights, selected, count, slot, index,
-                gradient):
+def _select(i, exclude_self, cj, d2, total, h2, selected):
+    """Write the buffer positions of the candidates closer than h (not i itself with
+    ``exclude_self``) to ``selected``; returns their count.
+
+    No branch per candidate: every candidate is written and the write position advances only
+    for those within the support (about 15 % of them, in no predictable order). Against a
+    branch per candidate this halved the selection's cost.
+    """
+    count = 0
+    for m in range(total):
+        selected[count] = m
+        count += (d2[m] < h2) & ((not exclude_self) | (cj[m] != i))
+    return count
+
+
+@nb.njit(cache=True, inline="always")
+def _write_pairs(xi, yi, zi, dim, cx, cy, cz, cj, constants, kind, weights, selected, count,
+                 slot, index, gradient):
     """Store ``count`` selected neighbours from ``slot`` on, with their kernel gradients;
     returns sum_j weights_j W_ij (0 without weights). Kernels in the positions' precision
     (:func:`multisph.kernels.kernel_pair`)."""
     weighted = constants[0] * 0
     for k in range(count):
-        j = selected[k]
+        m = selected[k]
+        j = cj[m]
         s = slot + k
-        dx = xi - source[j, 0]
-        dy = yi - source[j, 1]
-        dz = zi - source[j, 2] if dim == 3 else dx * 0
+        dx = xi - cx[m]
+        dy = yi - cy[m]
+        dz = zi - cz[m]
         factor, value = kernel_pair(np.sqrt(dx * dx + dy * dy + dz * dz), kind, constants)
         index[s] = j
         gradient[s, 0] = factor * dx
@@ -322,12 +353,17 @@ def _open_write(xi, yi, zi, dim, source, constants, kind, weights, selected, cou
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order, h, constants,
                kind, exclude_self, weights, block_offset, start, end, index, gradient, kernel_sum,
-               counts, mode):
-    """:func:`_neighbor_pass` for grids without periodic axes, about 4x faster.
+               counts, mode, work_real, work_index):
+    """:func:`_neighbor_pass` for grids without periodic axes, about 6x faster.
 
     Cells are numbered with z fastest, so the three z-neighbours of a cell column are one
     contiguous range of ``order``: 9 ranges per particle instead of 27 cells (a 2D grid has one
-    cell along z). Distances are computed in the positions' precision.
+    cell along z). Consecutive query particles mostly share a cell (the particles are kept in
+    cell order): the candidates of a cell are gathered once into contiguous per-thread buffers
+    (``work_real[thread]``: x, y, z, squared distance; ``work_index[thread]``: index,
+    selection; each ``CANDIDATES`` long, a larger set gets its own), and the distance tests of
+    every particle of the cell run over them in vector registers. Distances are computed in
+    the positions' precision.
 
     Every mode writes the neighbour counts to ``counts``; mode 0 only counts. Mode 1 writes
     the neighbours from ``start[i]`` on (offsets from the counts). Mode 2 writes them in one
@@ -335,46 +371,79 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
     ones) fill ``block_offset[b]:block_offset[b + 1]`` (capacities from the previous list) one
     after the other, so rows are contiguous within an item and a gap may follow its last row;
     ``end[i]`` closes row i. An item whose rows do not fit stops and flags its first
-    particle's count as -1 (the caller then builds the
-    list with modes 0 and 1). Modes 1 and 2 set ``end``.
+    particle's count as -1 (the caller then builds the list with modes 0 and 1). Modes 1 and
+    2 set ``end``. Neighbours come in the order of the cell columns, as gathered.
     """
     dim = query.shape[1]
     h2 = h * h
+    zero = h - h  # 0 in the positions' precision (a literal 0 would promote to float64)
     use_weights = weights.shape[0] > 0
     n = query.shape[0]
     blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
     for block in nb.prange(blocks):
-        buffer = np.empty(CANDIDATES, dtype=np.int32)
+        thread = nb.get_thread_id()
+        cx = work_real[thread, 0]
+        cy = work_real[thread, 1]
+        cz = work_real[thread, 2]
+        d2 = work_real[thread, 3]
+        cj = work_index[thread, 0]
+        selected = work_index[thread, 1]
         first = block * FILL_BLOCK
         last = min(n, first + FILL_BLOCK)
         slot = block_offset[block] if mode == 2 else 0
         limit = block_offset[block + 1] if mode == 2 else 0
+        gathered = -1  # the cell whose candidates the buffers hold
+        total = 0
         for i in range(first, last):
             xi = query[i, 0]
             yi = query[i, 1]
-            zi = query[i, 2] if dim == 3 else query[i, 0] * 0
-            x_lo, x_hi, y_lo, y_hi, z_lo, z_hi, total = _open_cells(
-                xi, yi, zi, dim, lower, inverse_cell_size, dims, cell_start)
-            cells = (x_lo, x_hi, y_lo, y_hi, z_lo, z_hi)
-            selected = buffer if total <= CANDIDATES else np.empty(total, dtype=np.int32)
-            count = _open_select(i, xi, yi, zi, dim, source, dims, cell_start, order, h2,
-                                 exclude_self, cells, selected)
-            counts[i] = count
+            zi = query[i, 2] if dim == 3 else zero
+            c0 = _axis_cell(xi, lower[0], inverse_cell_size[0], dims[0])
+            c1 = _axis_cell(yi, lower[1], inverse_cell_size[1], dims[1])
+            c2 = _axis_cell(zi, lower[2], inverse_cell_size[2], dims[2]) if dim == 3 else 0
+            cell = (c0 * dims[1] + c1) * dims[2] + c2
+            if cell != gathered:
+                x_lo, x_hi, y_lo, y_hi, z_lo, z_hi, total = _column_ranges(c0, c1, c2, dims,
+                                                                           cell_start)
+                if total > cx.shape[0]:  # a dense clump: buffers of its own
+                    cx = np.empty(total, dtype=query.dtype)
+                    cy = np.empty(total, dtype=query.dtype)
+                    cz = np.empty(total, dtype=query.dtype)
+                    d2 = np.empty(total, dtype=query.dtype)
+                    cj = np.empty(total, dtype=np.int32)
+                    selected = np.empty(total, dtype=np.int32)
+                _gather_candidates(dim, source, dims, cell_start, order,
+                                   (x_lo, x_hi, y_lo, y_hi, z_lo, z_hi), zero, cx, cy, cz, cj)
+                gathered = cell
             if mode == 0:
+                # a query particle of the source set is its own candidate, at distance 0
+                counts[i] = _count_within(xi, yi, zi, cx, cy, cz, total, h2) - np.int32(
+                    exclude_self)
                 continue
+            _squared_distances(xi, yi, zi, cx, cy, cz, total, d2)
+            count = _select(i, exclude_self, cj, d2, total, h2, selected)
+            counts[i] = count
             if mode == 1:
                 slot = start[i]
             elif slot + count > limit:
                 counts[first] = -1
                 break
-            weighted = _open_write(xi, yi, zi, dim, source, constants, kind, weights, selected,
-                                   count, slot, index, gradient)
+            weighted = _write_pairs(xi, yi, zi, dim, cx, cy, cz, cj, constants, kind, weights,
+                                    selected, count, slot, index, gradient)
             if mode == 2:
                 start[i] = slot
             slot += count
             end[i] = slot
             if use_weights:
                 kernel_sum[i] = weighted
+
+
+def candidate_buffers(dtype) -> tuple[np.ndarray, np.ndarray]:
+    """Per-thread candidate buffers of :func:`_open_pass`: (x, y, z, d2) and (index,
+    selection), ``CANDIDATES`` long, for every thread Numba may run."""
+    threads = nb.config.NUMBA_NUM_THREADS
+    return (np.empty((threads, 4, CANDIDATES), dtype=dtype),
+            np.empty((threads, 2, CANDIDATES), dtype=np.int32))
 
 
 class PairBuffers:
@@ -392,6 +461,13 @@ class PairBuffers:
         self._index = np.empty(0, dtype=np.int32)
         self._gradient: np.ndarray | None = None
         self.counts: np.ndarray | None = None  # (n,) neighbours of every particle, last list
+        self._candidates: tuple[np.ndarray, np.ndarray] | None = None
+
+    def candidates(self, dtype) -> tuple[np.ndarray, np.ndarray]:
+        """The per-thread candidate buffers of the list build (:func:`candidate_buffers`)."""
+        if self._candidates is None or self._candidates[0].dtype != dtype:
+            self._candidates = candidate_buffers(dtype)
+        return self._candidates
 
     def get(self, pairs: int, dim: int, dtype) -> tuple[np.ndarray, np.ndarray]:
         g = self._gradient
@@ -533,22 +609,24 @@ def find_neighbors(
     constants = pair_constants(grid.support_radius, kernel_kind, dim, query.dtype)
     args = (grid.lower, grid.inverse_cell_size, grid.dims, cell_start, order, h, constants,
             kernel_kind, exclude_self, weights)
+    work = buffers.candidates(query.dtype) if buffers is not None else candidate_buffers(
+        query.dtype)
     offsets = buffers.block_capacities(nq) if buffers is not None else None
     if offsets is not None:
         index, gradient = _storage(int(offsets[-1]), dim, query.dtype, buffers)
         _open_pass(query, source, *args, offsets, start, end, index, gradient, kernel_sum_out,
-                   counts, 2)
+                   counts, 2, *work)
         if not np.any(counts[::FILL_BLOCK] < 0):
             start[nq] = offsets[-1]
             buffers.counts = counts
             return NeighborList(start, end, index, gradient, kernel_sum)
     no_gradient = np.empty((0, dim), dtype=query.dtype)
     _open_pass(query, source, *args, start, start, end, counts, no_gradient, kernel_sum_out,
-               counts, 0)
+               counts, 0, *work)
     np.cumsum(counts, out=start[1:])
     index, gradient = _storage(int(start[-1]), dim, query.dtype, buffers)
     _open_pass(query, source, *args, start, start, end, index, gradient, kernel_sum_out,
-               counts, 1)
+               counts, 1, *work)
     if buffers is not None:
         buffers.counts = counts
     return NeighborList(start, end, index, gradient, kernel_sum)
