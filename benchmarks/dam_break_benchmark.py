@@ -114,9 +114,30 @@ ROWS = [
     ("rest ms", "rest_ms", "{:.1f}"),
     ("mean pressure iterations", "mean_pressure_iterations", "{:.2f}"),
     ("mean divergence iterations", "mean_divergence_iterations", "{:.2f}"),
+    ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
+    ("divergence ms / iteration", "divergence_ms_per_iteration", "{:.2f}"),
     ("mean density error % (every 10th step)", "density_error_pct", "{:.4f}"),
     ("peak memory MiB", "peak_rss_mib", "{:.0f}"),
+    ("other processes' share of the cores %", "others_percent", "{:.0f}"),
 ]
+
+
+def _round(wait_s: float, run, *args) -> dict:
+    """One simulator's run, with the share of the cores that other processes used during it
+    (after waiting up to ``wait_s`` for a quiet moment)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from _machine import OtherLoad, wait_for_quiet
+
+    waited = wait_for_quiet(wait_s) if wait_s > 0 else 0.0
+    others = OtherLoad().start()
+    r = run(*args)
+    r["others_percent"] = 100.0 * others.stop()
+    r["waited_for_quiet_s"] = waited
+    for phase, iterations in (("pressure", "mean_pressure_iterations"),
+                              ("divergence", "mean_divergence_iterations")):
+        if r.get(f"{phase}_ms") is not None and r.get(iterations):
+            r[f"{phase}_ms_per_iteration"] = r[f"{phase}_ms"] / r[iterations]
+    return r
 
 
 def _peer(radius: str, stop_at: float, max_steps: int | None) -> dict:
@@ -157,6 +178,8 @@ def main() -> None:
                         help="alternate the two simulators this many times (the machine is "
                              "shared: each round gives a ratio, the median is reported)")
     parser.add_argument("--skip-splash", action="store_true")
+    parser.add_argument("--wait-quiet", type=float, default=0.0,
+                        help="wait up to this many seconds for a quiet machine before each run")
     parser.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -165,9 +188,10 @@ def main() -> None:
     scene = ROOT / "benchmarks" / "scenes" / f"benchmark_dam_break_r{args.radius}.toml"
     rounds = []
     for _ in range(args.repeat):
-        pair = [_child(scene, args.stop_at, args.max_steps)]
+        pair = [_round(args.wait_quiet, _child, scene, args.stop_at, args.max_steps)]
         if not args.skip_splash:
-            pair.append(_peer(args.radius, args.stop_at, args.max_steps))
+            pair.append(_round(args.wait_quiet, _peer, args.radius, args.stop_at,
+                               args.max_steps))
         rounds.append(pair)
     ratios = [p[0]["particle_steps_per_s"] / p[1]["particle_steps_per_s"]
               for p in rounds if len(p) == 2 and p[1]["particle_steps_per_s"]]
@@ -191,6 +215,9 @@ def main() -> None:
         print("\nratio multisph / SPlisHSPlasH particle-steps per second, per round: "
               + ", ".join(f"{r:.2f}" for r in ratios)
               + f"; median {float(np.median(ratios)):.2f}")
+        print("other processes' share of the cores per round (multisph / SPlisHSPlasH) %: "
+              + ", ".join("/".join(f"{r.get('others_percent', 0):.0f}" for r in p)
+                          for p in rounds))
     out = ROOT / "benchmarks" / "results"
     out.mkdir(exist_ok=True)
     (out / f"dam_break_r{args.radius}.json").write_text(json.dumps(rounds, indent=1, default=str))

@@ -21,9 +21,7 @@ import argparse
 import json
 import os
 import platform
-import resource
 import sys
-import time
 from datetime import date, datetime
 from pathlib import Path
 
@@ -31,6 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _machine import OtherLoad, wait_for_quiet  # noqa: E402
 from _splishsplash_runner import run_splishsplash  # noqa: E402
 from dam_break_benchmark import PEERS, ROOT, ROWS, _child, peer_figures  # noqa: E402
 
@@ -51,47 +50,6 @@ EXTRA_ROWS = [
     ("particles removed", "removed", "{}"),
     ("other processes' share of the cores %", "others_percent", "{:.0f}"),
 ]
-
-
-def busy_cpu_seconds() -> float:
-    """CPU seconds every process of the machine has used since boot (/proc/stat)."""
-    with open("/proc/stat", encoding="ascii") as fh:
-        fields = [int(x) for x in fh.readline().split()[1:]]
-    # user nice system idle iowait irq softirq steal ...: all but idle and iowait
-    return (sum(fields[:8]) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
-
-
-def own_cpu_seconds() -> float:
-    """CPU seconds of this process and its finished children."""
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
-
-
-class OtherLoad:
-    """Share of the machine's cores that other processes used between start() and stop()."""
-
-    def start(self) -> OtherLoad:
-        self.wall, self.busy, self.own = time.perf_counter(), busy_cpu_seconds(), own_cpu_seconds()
-        return self
-
-    def stop(self) -> float:
-        wall = time.perf_counter() - self.wall
-        others = (busy_cpu_seconds() - self.busy) - (own_cpu_seconds() - self.own)
-        return max(0.0, others) / (wall * (os.cpu_count() or 1))
-
-
-def wait_for_quiet(max_wait_s: float, threshold: float = 0.1, window_s: float = 3.0) -> float:
-    """Wait (at most ``max_wait_s``) until other processes use below ``threshold`` of the
-    cores over ``window_s``; returns the seconds waited. The machine is shared: this keeps a
-    run from starting in the middle of someone else's burst (it can still be hit by one)."""
-    start = time.perf_counter()
-    while time.perf_counter() - start < max_wait_s:
-        probe = OtherLoad().start()
-        time.sleep(window_s)
-        if probe.stop() < threshold:
-            break
-    return time.perf_counter() - start
 
 
 def _peer(peer_scene: Path, stop_at: float, max_steps: int | None) -> dict:

@@ -64,3 +64,22 @@ def add_to_velocity(velocity, acceleration, dt):
     for i in nb.prange(n):
         for k in range(dim):
             velocity[i, k] += dt * acceleration[i, k]
+
+
+@nb.njit(cache=True, parallel=True)
+def count_outside(position, lower, upper, periodic):
+    """How many particles are non-finite or outside [lower, upper] on a non-periodic axis
+    (one pass and no temporaries: the removal of escaped particles looks closer only when
+    some are)."""
+    n, dim = position.shape
+    count = 0
+    for i in nb.prange(n):
+        out = 0
+        for k in range(dim):
+            x = position[i, k]
+            if not np.isfinite(x):
+                out = 1
+            elif not periodic[k] and (x < lower[k] or x > upper[k]):
+                out = 1
+        count += out
+    return count

@@ -19,6 +19,7 @@ from multisph.effects import Effect
 from multisph.emitters import build_emitters
 from multisph.integrator import (
     add_to_velocity,
+    count_outside,
     integrate_positions,
     max_predicted_speed,
     max_speed,
@@ -118,6 +119,10 @@ class Simulation:
             lower, upper = allpts.min(axis=0) - margin, allpts.max(axis=0) + margin
         self.domain_lower, self.domain_upper = lower, upper
         self.periodic = periodic
+        # the bounds of _remove_escaped in the positions' precision's comparison (float64)
+        self._escape_lower = np.asarray(lower, dtype=np.float64)
+        self._escape_upper = np.asarray(upper, dtype=np.float64)
+        self._periodic_axes = np.array(periodic, dtype=np.bool_)
         self.grid = make_grid(lower, upper, self.support_radius, periodic)
         self.period = self.grid.period.astype(self.dtype)
         self.wrap_lower = self.grid.lower.astype(self.dtype)
@@ -388,6 +393,8 @@ class Simulation:
 
     def _remove_escaped(self) -> None:
         pos = self.state.position
+        if count_outside(pos, self._escape_lower, self._escape_upper, self._periodic_axes) == 0:
+            return
         outside = np.zeros(self.state.count, dtype=bool)
         for k in range(self.dim):
             if not self.periodic[k]:

@@ -26,14 +26,14 @@ def no_slip_extrapolation(front, depth, spacing):
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def morris_viscosity(
-    position, velocity, density, weight, force_scale, mu, f_start, f_end, f_index, f_grad,
-    b_position, b_volume, b_normal, b_depth, b_start, b_end, b_index, b_grad, b_no_slip,
-    smoothing_length, spacing, any_no_slip, periodic, period, out,
+    position, velocity, density, weight, force_scale, rest_density, nu, f_start, f_end, f_index,
+    f_grad, b_position, b_volume, b_normal, b_depth, b_start, b_end, b_index, b_grad,
+    b_no_slip, smoothing_length, spacing, any_no_slip, period, out,
 ):
     """a_i += s_i sum_j w_j (mu_i + mu_j) / (rho_i rho_j) (x_ij . grad W_ij) / (r_ij^2 + 0.01 h^2)
     v_ij.
 
-    Morris et al. 1997, eq. 8, with dynamic viscosity ``mu`` = rho0 nu per particle. ``density``,
+    Morris et al. 1997, eq. 8, with dynamic viscosity mu = rho0 nu per particle. ``density``,
     ``weight`` (w) and s = ``force_scale`` are the multiphase formulation's fields (weights w and
     densities; in the density-contrast formulation this is the viscosity force of Solenthaler
     & Pajarola 2008, eq. 8, with m_j / rho_j = 1 / delta_j). The boundary particles b with
@@ -46,15 +46,13 @@ def morris_viscosity(
     velocity gradient normal to it vanishes there. ``any_no_slip`` (some b is no-slip) skips
     the walls' pairs where none is.
 
-    Components are spelled out (a loop over a run-time dim is not unrolled), 1 / rho_i is
-    taken out of the sum, mu comes per particle (one load per pair instead of two) and the
-    minimum image only with a periodic axis (``periodic``): 12 to 4.4 ms per call on the
-    benchmark dam break.
+    Components are spelled out (a loop over a run-time dim is not unrolled) and 1 / rho_i is
+    taken out of the sum: 12 to 8 ms per call on the benchmark dam break.
     """
     n, dim = position.shape
     eps = 0.01 * smoothing_length * smoothing_length
     for i in nb.prange(n):
-        mu_i = mu[i]
+        mu_i = rest_density[i] * nu[i]
         x0 = position[i, 0]
         x1 = position[i, 1] if dim > 1 else 0.0
         x2 = position[i, 2] if dim > 2 else 0.0
@@ -66,24 +64,19 @@ def morris_viscosity(
         a2 = 0.0
         for s in range(f_start[i], f_end[i]):
             j = f_index[s]
-            d0 = x0 - position[j, 0]
-            if periodic:
-                d0 = minimum_image(d0, period[0])
+            d0 = minimum_image(x0 - position[j, 0], period[0])
             r2 = d0 * d0
             dot = d0 * f_grad[s, 0]
             if dim > 1:
-                d1 = x1 - position[j, 1]
-                if periodic:
-                    d1 = minimum_image(d1, period[1])
+                d1 = minimum_image(x1 - position[j, 1], period[1])
                 r2 += d1 * d1
                 dot += d1 * f_grad[s, 1]
             if dim > 2:
-                d2 = x2 - position[j, 2]
-                if periodic:
-                    d2 = minimum_image(d2, period[2])
+                d2 = minimum_image(x2 - position[j, 2], period[2])
                 r2 += d2 * d2
                 dot += d2 * f_grad[s, 2]
-            c = weight[j] * (mu_i + mu[j]) / density[j] * dot / (r2 + eps)
+            mu_j = rest_density[j] * nu[j]
+            c = weight[j] * (mu_i + mu_j) / density[j] * dot / (r2 + eps)
             a0 += c * (v0 - velocity[j, 0])
             if dim > 1:
                 a1 += c * (v1 - velocity[j, 1])
@@ -130,14 +123,12 @@ class Morris1997(ViscosityModel):
     def accelerate(self, sim: Simulation) -> None:
         s, fl, bl, b, f = (sim.state, sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary,
                            sim.fields)
-        mu = sim.scratch("dynamic_viscosity", s.rest_density)
-        np.multiply(s.rest_density, s.kinematic_viscosity, out=mu)
         morris_viscosity(
-            s.position, s.velocity, f.density, f.weight, f.scale, mu,
+            s.position, s.velocity, f.density, f.weight, f.scale, s.rest_density,
+            s.kinematic_viscosity,
             fl.start, fl.end, fl.index, fl.gradient, b.position, b.volume, b.normal, b.depth,
             bl.start, bl.end, bl.index, bl.gradient, b.no_slip, sim.smoothing_length,
-            sim.particle_diameter, bool(b.no_slip.any()), bool(np.any(sim.period > 0.0)),
-            sim.period, s.acceleration,
+            sim.particle_diameter, bool(b.no_slip.any()), sim.period, s.acceleration,
         )
 
     def time_step_limit(self, sim: Simulation) -> float:
