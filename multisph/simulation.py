@@ -236,16 +236,18 @@ class Simulation:
                 order = np.arange(self.state.count, dtype=np.int32)
                 pos = self.state.position
             # the kernel sums of the summation density come with the lists; the lists' storage
-            # is reused from step to step (the previous lists are overwritten)
+            # is reused from step to step (the previous lists are overwritten); both lists
+            # visit the fluid particles in cell order
             self.fluid_neighbors = find_neighbors(pos, pos, self.grid, cell_start, order,
                                                   self.kernel_kind, exclude_self=True,
                                                   weights=self.formulation.neighbor_weights(self),
-                                                  buffers=self._fluid_pairs)
+                                                  buffers=self._fluid_pairs, query_order=order)
             self.boundary_neighbors = find_neighbors(pos, self.boundary.position, self.grid,
                                                      self._b_cell_start, self._b_order,
                                                      self.kernel_kind, exclude_self=False,
                                                      weights=self.boundary.volume,
-                                                     buffers=self._boundary_pairs)
+                                                     buffers=self._boundary_pairs,
+                                                     query_order=order)
 
     def pair_arrays(self) -> tuple:
         """The fluid and boundary neighbour lists as the passes over pairs take them:

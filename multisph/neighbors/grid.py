@@ -248,9 +248,11 @@ def _neighbor_pass(
             kernel_sum[i] = weighted
 
 
-# Particles per parallel work item of the list fill, and the candidate buffers of each thread
+# Particles per parallel work item of the list fill, the candidate buffers of each thread, and
+# the room kept after the rows of a one-pass list for rows that outgrow their capacity
 FILL_BLOCK = 64
 CANDIDATES = 1024
+SPILL = 0.1
 
 
 @nb.njit(cache=True, inline="always")
@@ -352,8 +354,8 @@ def _write_pairs(xi, yi, zi, dim, cx, cy, cz, cj, constants, kind, weights, sele
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order, h, constants,
-               kind, exclude_self, weights, block_offset, start, end, index, gradient, kernel_sum,
-               counts, mode, work_real, work_index):
+               kind, exclude_self, weights, query_order, start, end, index, gradient,
+               kernel_sum, counts, mode, work_real, work_index):
     """:func:`_neighbor_pass` for grids without periodic axes, about 6x faster.
 
     Cells are numbered with z fastest, so the three z-neighbours of a cell column are one
@@ -363,22 +365,24 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
     (``work_real[thread]``: x, y, z, squared distance; ``work_index[thread]``: index,
     selection; each ``CANDIDATES`` long, a larger set gets its own), and the distance tests of
     every particle of the cell run over them in vector registers. Distances are computed in
-    the positions' precision.
+    the positions' precision. The query particles are visited in ``query_order`` (their cell
+    order, from the counting sort), so that consecutive ones share a cell whatever the
+    particles' memory order: between two reorderings of the particle arrays the gathers stay
+    as few as right after one (benchmark dam break, 10 steps after a reordering: 25.6 ms per
+    list in memory order, 18.5 in cell order).
 
-    Every mode writes the neighbour counts to ``counts``; mode 0 only counts. Mode 1 writes
-    the neighbours from ``start[i]`` on (offsets from the counts). Mode 2 writes them in one
-    pass, without known offsets: the particles of work item b (``FILL_BLOCK`` consecutive
-    ones) fill ``block_offset[b]:block_offset[b + 1]`` (capacities from the previous list) one
-    after the other, so rows are contiguous within an item and a gap may follow its last row;
-    ``end[i]`` closes row i. An item whose rows do not fit stops and flags its first
-    particle's count as -1 (the caller then builds the list with modes 0 and 1). Modes 1 and
-    2 set ``end``. Neighbours come in the order of the cell columns, as gathered.
+    Every mode writes the neighbour counts to ``counts``; mode 0 only counts. Modes 1 and 2
+    write row i from ``start[i]`` on and set ``end[i]``. In mode 1 the offsets come from the
+    counts; in mode 2 they are capacities from the last list (``start[i + 1] - start[i]``),
+    and a row that does not fit is left unwritten with ``end[i] = -1`` (the caller writes it
+    elsewhere). Rows are thus in particle order whatever the order of the visits, and the
+    neighbours within a row in the order of the cell columns, as gathered.
     """
     dim = query.shape[1]
     h2 = h * h
     zero = h - h  # 0 in the positions' precision (a literal 0 would promote to float64)
     use_weights = weights.shape[0] > 0
-    n = query.shape[0]
+    n = query_order.shape[0]  # the particles visited (all, or the rows still to write)
     blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
     for block in nb.prange(blocks):
         thread = nb.get_thread_id()
@@ -390,11 +394,10 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
         selected = work_index[thread, 1]
         first = block * FILL_BLOCK
         last = min(n, first + FILL_BLOCK)
-        slot = block_offset[block] if mode == 2 else 0
-        limit = block_offset[block + 1] if mode == 2 else 0
         gathered = -1  # the cell whose candidates the buffers hold
         total = 0
-        for i in range(first, last):
+        for visit in range(first, last):
+            i = query_order[visit]
             xi = query[i, 0]
             yi = query[i, 1]
             zi = query[i, 2] if dim == 3 else zero
@@ -423,17 +426,13 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
             _squared_distances(xi, yi, zi, cx, cy, cz, total, d2)
             count = _select(i, exclude_self, cj, d2, total, h2, selected)
             counts[i] = count
-            if mode == 1:
-                slot = start[i]
-            elif slot + count > limit:
-                counts[first] = -1
-                break
+            slot = start[i]
+            if mode == 2 and slot + count > start[i + 1]:
+                end[i] = -1
+                continue
             weighted = _write_pairs(xi, yi, zi, dim, cx, cy, cz, cj, constants, kind, weights,
                                     selected, count, slot, index, gradient)
-            if mode == 2:
-                start[i] = slot
-            slot += count
-            end[i] = slot
+            end[i] = slot + count
             if use_weights:
                 kernel_sum[i] = weighted
 
@@ -478,6 +477,18 @@ class PairBuffers:
             self._gradient = g = np.empty((capacity, dim), dtype=dtype)
         return self._index[:pairs], g[:pairs]
 
+    def grow(self, pairs: int, kept: int) -> tuple[np.ndarray, np.ndarray]:
+        """Storage for ``pairs`` pairs that keeps the first ``kept`` of the current one."""
+        old_index, old_gradient = self._index, self._gradient
+        if pairs <= old_index.shape[0]:
+            return old_index[:pairs], old_gradient[:pairs]
+        capacity = int(pairs * 1.1) + 16
+        self._index = np.empty(capacity, dtype=np.int32)
+        self._gradient = np.empty((capacity, old_gradient.shape[1]), dtype=old_gradient.dtype)
+        self._index[:kept] = old_index[:kept]
+        self._gradient[:kept] = old_gradient[:kept]
+        return self._index[:pairs], self._gradient[:pairs]
+
     def reorder(self, order: np.ndarray) -> None:
         """The particles were reordered by ``order`` (new i is old order[i])."""
         if self.counts is not None and self.counts.shape[0] == order.shape[0]:
@@ -485,28 +496,26 @@ class PairBuffers:
         else:
             self.counts = None
 
-    def block_capacities(self, n: int) -> np.ndarray | None:
-        """Offsets of the work items' ranges for a one-pass fill, or None without counts.
+    def row_capacities(self, n: int) -> np.ndarray | None:
+        """Row offsets of a one-pass fill in particle order, or None without counts.
 
-        Each item gets its particles' last counts plus ``margin`` (5 %) and 32 pairs: in a time
-        step a particle moves at most 0.4 particle diameters, and the fluid neighbours of 64
-        particles change by far less than that (benchmark dam break: 2 overflows in 278
-        steps). Boundary lists change in bursts, when fluid reaches a wall, and take 50 %
-        (8 overflows in 278 steps, 23 with 5 %). Particles appended after the last list (emitted
-        rows, at the end of the arrays) count as the last list's largest row; after a removal
-        there are no counts.
+        Each row gets its particle's last count plus ``margin`` (5 %) and 1 pair: in a time
+        step a particle moves at most 0.4 particle diameters. Boundary lists change in bursts,
+        when fluid reaches a wall, and take 50 %. Particles appended after the last list
+        (emitted rows, at the end of the arrays) count as the last list's largest row; after a
+        removal there are no counts. Rows that outgrow their capacity are written after all
+        rows (:func:`find_neighbors`).
         """
         if self.counts is None or self.counts.shape[0] > n or self.counts.shape[0] == 0:
             return None
-        blocks = (n + FILL_BLOCK - 1) // FILL_BLOCK
-        padded = np.zeros(blocks * FILL_BLOCK, dtype=np.int64)
         known = self.counts.shape[0]
-        padded[:known] = self.counts
+        capacity = np.empty(n, dtype=np.int64)
+        capacity[:known] = self.counts
         # particles appended since (an emitter's rows) get the largest count of the last list
-        padded[known:n] = self.counts.max()
-        per_block = padded.reshape(blocks, FILL_BLOCK).sum(axis=1)
-        offsets = np.zeros(blocks + 1, dtype=np.int64)
-        np.cumsum(per_block + (self.margin * per_block).astype(np.int64) + 32, out=offsets[1:])
+        capacity[known:] = self.counts.max()
+        capacity += (self.margin * capacity).astype(np.int64) + 1
+        offsets = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(capacity, out=offsets[1:])
         return offsets
 
 
@@ -515,11 +524,12 @@ class NeighborList:
     """Neighbours of every query particle in (possibly gapped) compressed sparse rows.
 
     The neighbours of query particle i are ``index[start[i]:end[i]]`` and the kernel gradients
-    grad_i W(x_i - x_j) of those pairs are the matching rows of ``gradient``. Rows follow one
-    another in particle order; a list built in one pass leaves gaps after some rows (entries
-    of ``index`` and ``gradient`` outside every row are unused), so passes over pairs loop
-    from ``start[i]`` to ``end[i]``, never to ``start[i + 1]``. ``start[n]`` is the end of the
-    storage used.
+    grad_i W(x_i - x_j) of those pairs are the matching rows of ``gradient``. A list built in
+    two passes has its rows one after another in particle order; one built in one pass has
+    them in the order the particles were visited (their cell order) with gaps after some
+    (entries of ``index`` and ``gradient`` outside every row are unused), so passes over pairs
+    loop from ``start[i]`` to ``end[i]``, never to ``start[i + 1]``. ``start[n]`` is the end
+    of the storage used.
     """
 
     start: np.ndarray  # (n + 1,) int64
@@ -565,10 +575,14 @@ def find_neighbors(
     exclude_self: bool = False,
     weights: np.ndarray | None = None,
     buffers: PairBuffers | None = None,
+    query_order: np.ndarray | None = None,
 ) -> NeighborList:
     """All source particles within the support radius of every query particle.
 
-    ``cell_start`` and ``order`` come from :func:`build_cells` on ``source``. With
+    ``cell_start`` and ``order`` come from :func:`build_cells` on ``source``; ``query_order``
+    (``order`` of :func:`build_cells` on ``query``; by default the query's memory order) is
+    the order in which the query particles are visited, which changes the list's speed, not
+    its rows. With
     ``exclude_self`` (query and source are the same set) a particle is not its own neighbour.
     With ``weights`` (one per source particle) the list also carries
     ``kernel_sum[i] = sum_j weights[j] W_ij`` over the listed pairs. With ``buffers`` the
@@ -607,26 +621,40 @@ def find_neighbors(
     # cells in float64, exactly as build_cells computes them, or a particle near a cell face
     # could be looked up one cell away from where it was stored
     constants = pair_constants(grid.support_radius, kernel_kind, dim, query.dtype)
+    if query_order is None:
+        query_order = np.arange(nq, dtype=np.int32)
     args = (grid.lower, grid.inverse_cell_size, grid.dims, cell_start, order, h, constants,
-            kernel_kind, exclude_self, weights)
+            kernel_kind, exclude_self, weights, query_order)
     work = buffers.candidates(query.dtype) if buffers is not None else candidate_buffers(
         query.dtype)
-    offsets = buffers.block_capacities(nq) if buffers is not None else None
+    offsets = buffers.row_capacities(nq) if buffers is not None else None
     if offsets is not None:
-        index, gradient = _storage(int(offsets[-1]), dim, query.dtype, buffers)
-        _open_pass(query, source, *args, offsets, start, end, index, gradient, kernel_sum_out,
-                   counts, 2, *work)
-        if not np.any(counts[::FILL_BLOCK] < 0):
-            start[nq] = offsets[-1]
-            buffers.counts = counts
-            return NeighborList(start, end, index, gradient, kernel_sum)
+        # one pass into the rows' capacities, then the rows that outgrew theirs after all
+        # rows, in room kept for them (SPILL of the pairs; more if they need it)
+        rows_end = int(offsets[-1])
+        index, gradient = _storage(rows_end + int(SPILL * rows_end) + 64, dim, query.dtype,
+                                   buffers)
+        start[:] = offsets
+        _open_pass(query, source, *args, start, end, index, gradient, kernel_sum_out, counts,
+                   2, *work)
+        outgrown = np.flatnonzero(end < 0).astype(np.int32)
+        spill_end = rows_end + int(counts[outgrown].sum())
+        if outgrown.size:
+            if spill_end > index.shape[0]:  # a burst: more room, the rows written kept
+                index, gradient = buffers.grow(spill_end, rows_end)
+            start[outgrown] = rows_end + np.cumsum(counts[outgrown]) - counts[outgrown]
+            _open_pass(query, source, *args[:-1], outgrown, start, end, index, gradient,
+                       kernel_sum_out, counts, 1, *work)
+        start[nq] = spill_end
+        buffers.counts = counts
+        return NeighborList(start, end, index, gradient, kernel_sum)
     no_gradient = np.empty((0, dim), dtype=query.dtype)
-    _open_pass(query, source, *args, start, start, end, counts, no_gradient, kernel_sum_out,
-               counts, 0, *work)
+    _open_pass(query, source, *args, start, end, counts, no_gradient, kernel_sum_out, counts,
+               0, *work)
     np.cumsum(counts, out=start[1:])
     index, gradient = _storage(int(start[-1]), dim, query.dtype, buffers)
-    _open_pass(query, source, *args, start, start, end, index, gradient, kernel_sum_out,
-               counts, 1, *work)
+    _open_pass(query, source, *args, start, end, index, gradient, kernel_sum_out, counts, 1,
+               *work)
     if buffers is not None:
         buffers.counts = counts
     return NeighborList(start, end, index, gradient, kernel_sum)

@@ -57,7 +57,11 @@ def _pairs(nl, nq: int, ns: int):
     assert start.shape == (nq + 1,) and end.shape == (nq,)
     assert start[0] >= 0
     assert np.all(end >= start[:-1]), "a row ends before it starts"
-    assert np.all(start[1:] >= end), "rows overlap or are out of order"
+    # rows may sit anywhere in the storage (rows that outgrew their capacity come last), but
+    # never overlap and all end within start[n]
+    by_start = np.argsort(start[:-1], kind="stable")
+    assert np.all(start[:-1][by_start][1:] >= end[by_start][:-1]), "rows overlap"
+    assert np.all(end <= start[-1]), "a row ends beyond the storage used"
     assert start[-1] <= nl.index.shape[0] == nl.gradient.shape[0]
     assert nl.index.dtype == np.int32
     np.testing.assert_array_equal(nl.counts(), end - start[:-1])
@@ -530,9 +534,9 @@ def _assert_list_exact(nl, query, source, grid, kind, exclude_self, weights):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_one_pass_list_from_the_last_counts_is_exact(dim):
     """With buffers that know the last list's counts, the list is built in one pass with gaps
-    between the work items' rows; it must equal brute force after particles moved, after a
-    reorder, after particles were appended, and when a crowding move overflows the capacities
-    (then the two-pass build runs).
+    after the rows; it must equal brute force after particles moved, after a reorder, after
+    particles were appended, when a few rows outgrow their capacities (they are written after
+    all rows) and when a crowding move needs more room for those than is kept.
     """
     rng = np.random.default_rng(40 + dim)
     h = 0.09 if dim == 2 else 0.2
@@ -570,7 +574,15 @@ def test_one_pass_list_from_the_last_counts_is_exact(dim):
     assert appended.start[-1] > appended.pair_count
     _assert_list_exact(appended, x, x, grid, CUBIC_SPLINE, True, weights)
 
-    x[: n // 2] = 0.5 + 0.3 * (x[: n // 2] - 0.5)  # crowd half of the particles together
+    # a few particles crowd together: their rows outgrow their capacities and are written
+    # after all rows, in the room kept for them
+    x[:5] = x[5]
+    spilled = build(x)
+    assert np.any(np.diff(spilled.start[:-1]) < 0)  # some rows out of particle order
+    _assert_list_exact(spilled, x, x, grid, CUBIC_SPLINE, True, weights)
+
+    # half of the particles crowd together: their rows need more room than is kept, which
+    # grows with the rows written kept
+    x[: n // 2] = 0.5 + 0.3 * (x[: n // 2] - 0.5)
     crowded = build(x)
-    assert crowded.start[-1] == crowded.pair_count  # overflow: rebuilt in two passes
     _assert_list_exact(crowded, x, x, grid, CUBIC_SPLINE, True, weights)
