@@ -65,8 +65,11 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
     scene = ROOT / "benchmarks" / "scenes" / f"benchmark_dam_break_r{radius:g}.toml"
     sim = Simulation(Scene.from_toml(scene))
     sim.prepare()
+    pressure_iterations, divergence_iterations = [], []
     for _ in range(steps):
-        sim.step()
+        info = sim.step()
+        pressure_iterations.append(info["pressure_iterations"])
+        divergence_iterations.append(info["divergence_iterations"])
     s, f = sim.state, sim.fields
     n = s.count
     fl, bl = sim.fluid_neighbors, sim.boundary_neighbors
@@ -91,16 +94,19 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
     pair_bytes = fluid_pairs * (4 + dim * real) + boundary_pairs * (4 + dim * real)
     vec = dim * real
 
+    _, _, fluid_order = build_cells(pos, sim.grid)
+
     def neighbour_fluid():
         _, cell_start, order = build_cells(pos, sim.grid)
         find_neighbors(pos, pos, sim.grid, cell_start, order, sim.kernel_kind,
                        exclude_self=True, weights=sim.formulation.neighbor_weights(sim),
-                       buffers=sim._fluid_pairs)
+                       buffers=sim._fluid_pairs, query_order=order)
 
     def neighbour_boundary():
         find_neighbors(pos, sim.boundary.position, sim.grid, sim._b_cell_start,
                        sim._b_order, sim.kernel_kind, exclude_self=False,
-                       weights=sim.boundary.volume, buffers=sim._boundary_pairs)
+                       weights=sim.boundary.volume, buffers=sim._boundary_pairs,
+                       query_order=fluid_order)
 
     # the list build replaces the lists: time it last, on the same positions
     rows = []
@@ -120,15 +126,17 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
         _empty_region(empty)
     empty_us = 1e6 * (time.perf_counter() - ts) / reps
 
-    p_iter = sim.last_step.get("pressure_iterations", 2.5)
+    # calls per step: the mean iterations of the steps run (both solves), plus the density
+    # solve's warm start for the acceleration
+    iterations = float(np.mean(pressure_iterations) + np.mean(divergence_iterations))
     row("density change + Jacobi update (per iteration)",
         lambda: pressure_dfsph_update(sim, velocity, k, dt, pairs),
         pair_bytes + fluid_pairs * (vec + real) + boundary_pairs * real + 6 * real + vec,
-        p_iter + 1.08)
+        iterations)
     row("pressure acceleration (per iteration)",
         lambda: passes.accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, out),
         pair_bytes + fluid_pairs * 2 * real + boundary_pairs * real + 4 * real + 2 * vec,
-        p_iter + 1.08 + 1)
+        iterations + 1)
     row("pressure acceleration + DFSPH factor (warm start)",
         lambda: passes.accelerate_and_factor(k, f.weight, f.rest, f.scale, *pairs, dt, out,
                                              factor),
@@ -148,8 +156,10 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
     row("x += dt v", lambda: integrate_positions(pos, velocity, s.dtype.type(0.0),
                                                sim.wrap_lower, sim.period), 3 * vec, 1)
     row("max speed", lambda: max_speed(velocity), vec, 1)
-    row("cell sort of the particles (every sort_interval steps)",
-        lambda: build_cells(pos, sim.grid), vec + 12, 1)
+    row("grid cells and counting sort", lambda: build_cells(pos, sim.grid), vec + 12, 1)
+    state_bytes = sim.state.nbytes() / n
+    row("reordering the particle arrays (every sort_interval steps)",
+        lambda: sim.state.take(np.arange(n)), 2 * state_bytes, 1 / sim.sort_interval)
     row("neighbour list, fluid (with cells)", neighbour_fluid,
         fluid_pairs * (4 + vec) + 27 * vec, 1)
     row("neighbour list, boundary", neighbour_boundary,
@@ -178,6 +188,10 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
         "empty_parallel_region_us": empty_us,
         "other_processes_share": busy_share,
         "seconds": elapsed,
+        "steps_before": steps,
+        "mean_iterations": {"pressure": float(np.mean(pressure_iterations)),
+                            "divergence": float(np.mean(divergence_iterations))},
+        "estimated_ms_per_step": sum(r["ms"] * r["calls_per_step"] for r in rows),
         "passes": rows,
     }
 
@@ -206,6 +220,10 @@ def main() -> None:
     for r in result["passes"]:
         print(f"{r['pass']:58s} {r['ms']:7.2f} {r['bytes_per_particle']:10.0f} "
               f"{r['GB_per_s']:6.1f} {r['calls_per_step']:10.2f}")
+    print(f"sum of ms x calls per step: {result['estimated_ms_per_step']:.1f} ms "
+          f"(mean iterations of the {args.steps} steps: pressure "
+          f"{result['mean_iterations']['pressure']:.2f}, divergence "
+          f"{result['mean_iterations']['divergence']:.2f})")
     out = ROOT / "benchmarks" / "results" / f"profile_passes_r{args.radius:g}.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps(result, indent=1))

@@ -236,8 +236,10 @@ class Simulation:
                 order = np.arange(self.state.count, dtype=np.int32)
                 pos = self.state.position
             # the kernel sums of the summation density come with the lists; the lists' storage
-            # is reused from step to step (the previous lists are overwritten); both lists
+            # is reused from step to step (the previous lists are overwritten, and let go
+            # first, so that a growing storage does not coexist with the old one); both lists
             # visit the fluid particles in cell order
+            self.fluid_neighbors = self.boundary_neighbors = None
             self.fluid_neighbors = find_neighbors(pos, pos, self.grid, cell_start, order,
                                                   self.kernel_kind, exclude_self=True,
                                                   weights=self.formulation.neighbor_weights(self),

@@ -248,11 +248,9 @@ def _neighbor_pass(
             kernel_sum[i] = weighted
 
 
-# Particles per parallel work item of the list fill, the candidate buffers of each thread, and
-# the room kept after the rows of a one-pass list for rows that outgrow their capacity
+# Particles per parallel work item of the list fill, and the candidate buffers of each thread
 FILL_BLOCK = 64
 CANDIDATES = 1024
-SPILL = 0.1
 
 
 @nb.njit(cache=True, inline="always")
@@ -478,7 +476,8 @@ class PairBuffers:
         return self._index[:pairs], g[:pairs]
 
     def grow(self, pairs: int, kept: int) -> tuple[np.ndarray, np.ndarray]:
-        """Storage for ``pairs`` pairs that keeps the first ``kept`` of the current one."""
+        """Storage for ``pairs`` pairs that keeps the first ``kept`` of the current one (the
+        same arrays while they have room)."""
         old_index, old_gradient = self._index, self._gradient
         if pairs <= old_index.shape[0]:
             return old_index[:pairs], old_gradient[:pairs]
@@ -630,18 +629,16 @@ def find_neighbors(
     offsets = buffers.row_capacities(nq) if buffers is not None else None
     if offsets is not None:
         # one pass into the rows' capacities, then the rows that outgrew theirs after all
-        # rows, in room kept for them (SPILL of the pairs; more if they need it)
+        # rows, in the buffers' headroom (grown, the rows written kept, if they need more)
         rows_end = int(offsets[-1])
-        index, gradient = _storage(rows_end + int(SPILL * rows_end) + 64, dim, query.dtype,
-                                   buffers)
+        index, gradient = _storage(rows_end, dim, query.dtype, buffers)
         start[:] = offsets
         _open_pass(query, source, *args, start, end, index, gradient, kernel_sum_out, counts,
                    2, *work)
         outgrown = np.flatnonzero(end < 0).astype(np.int32)
         spill_end = rows_end + int(counts[outgrown].sum())
         if outgrown.size:
-            if spill_end > index.shape[0]:  # a burst: more room, the rows written kept
-                index, gradient = buffers.grow(spill_end, rows_end)
+            index, gradient = buffers.grow(spill_end, rows_end)
             start[outgrown] = rows_end + np.cumsum(counts[outgrown]) - counts[outgrown]
             _open_pass(query, source, *args[:-1], outgrown, start, end, index, gradient,
                        kernel_sum_out, counts, 1, *work)
