@@ -119,7 +119,8 @@ class Simulation:
             lower, upper = allpts.min(axis=0) - margin, allpts.max(axis=0) + margin
         self.domain_lower, self.domain_upper = lower, upper
         self.periodic = periodic
-        # the bounds of _remove_escaped in the positions' precision's comparison (float64)
+        # the domain's bounds for the escape check, compared in float64 as NumPy compares a
+        # float32 position with a float64 bound
         self._escape_lower = np.asarray(lower, dtype=np.float64)
         self._escape_upper = np.asarray(upper, dtype=np.float64)
         self._periodic_axes = np.array(periodic, dtype=np.bool_)

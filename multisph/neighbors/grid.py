@@ -366,8 +366,8 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
     the positions' precision. The query particles are visited in ``query_order`` (their cell
     order, from the counting sort), so that consecutive ones share a cell whatever the
     particles' memory order: between two reorderings of the particle arrays the gathers stay
-    as few as right after one (benchmark dam break, 10 steps after a reordering: 25.6 ms per
-    list in memory order, 18.5 in cell order).
+    about as few as right after one (benchmark dam break, 10 steps after a reordering: 29.8 ms
+    per list visited in memory order, 23.8 in cell order, 21.4 right after a reordering).
 
     Every mode writes the neighbour counts to ``counts``; mode 0 only counts. Modes 1 and 2
     write row i from ``start[i]`` on and set ``end[i]``. In mode 1 the offsets come from the
