@@ -29,9 +29,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _machine import OtherLoad, wait_for_quiet  # noqa: E402
 from _splishsplash_runner import run_splishsplash  # noqa: E402
-from dam_break_benchmark import PEERS, ROOT, ROWS, _child, peer_figures  # noqa: E402
+from dam_break_benchmark import PEERS, ROOT, ROWS, _child, _round, peer_figures  # noqa: E402
 
 QUIET = 0.1  # a run is "quiet" when other processes used under 10 % of the cores
 # variant: (multisph scene, SPlisHSPlasH scene)
@@ -43,12 +42,10 @@ VARIANTS = {
 }
 
 EXTRA_ROWS = [
-    ("pressure ms / iteration", "pressure_ms_per_iteration", "{:.2f}"),
     ("simulated time s", "simulated_time", "{:.3f}"),
     ("wall s to the end (steps after the first)", "wall_s", "{:.1f}"),
     ("particles outside the box at the end", "outside_container", "{}"),
     ("particles removed", "removed", "{}"),
-    ("other processes' share of the cores %", "others_percent", "{:.0f}"),
 ]
 
 
@@ -67,21 +64,16 @@ def _derived(r: dict) -> dict:
     r["density_error_pct"] = None if error is None else 100.0 * error
     if r.get("ms_per_step") is not None:
         r["wall_s"] = r["ms_per_step"] * timed / 1e3
-    if r.get("pressure_ms") is not None and r.get("mean_pressure_iterations"):
-        r["pressure_ms_per_iteration"] = r["pressure_ms"] / r["mean_pressure_iterations"]
     return r
 
 
 def _timed(wait_s: float, run, *args) -> dict:
-    waited = wait_for_quiet(wait_s) if wait_s > 0 else 0.0
+    """One run with its machine state (:func:`dam_break_benchmark._round`) and load averages."""
     before = os.getloadavg()
     start = datetime.now().isoformat(timespec="seconds")
-    others = OtherLoad().start()
-    r = _derived(run(*args))
-    r["others_cpu_share"] = others.stop()
-    r["others_percent"] = 100.0 * r["others_cpu_share"]
+    r = _derived(_round(wait_s, run, *args))
+    r["others_cpu_share"] = r["others_percent"] / 100.0
     r["started"] = start
-    r["waited_for_quiet_s"] = waited
     r["load_before"] = before
     r["load_after"] = os.getloadavg()
     return r

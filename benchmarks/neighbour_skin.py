@@ -29,7 +29,9 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from multisph.kernels import CUBIC_SPLINE, FASTMATH, kernel_pair
+from multisph import Scene, Simulation
+from multisph.kernels import CUBIC_SPLINE, FASTMATH, kernel_pair, pair_constants
+from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -82,10 +84,6 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=10)
     args = parser.parse_args()
 
-    from multisph import Scene, Simulation
-    from multisph.kernels import pair_constants
-    from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
-
     scene = ROOT / "benchmarks" / "scenes" / f"benchmark_dam_break_r{args.radius:g}.toml"
     sim = Simulation(Scene.from_toml(scene))
     sim.prepare()
@@ -101,8 +99,7 @@ def main() -> None:
         moved = sim.state.position.astype(np.float64) - before[1][back[ids]]
         displacement.append(float(np.sqrt((moved ** 2).sum(axis=1)).max()) / h)
         if not timings and sim.time >= args.state_time:
-            timings = _time_lists(sim, args, build_cells, find_neighbors, make_grid,
-                                  PairBuffers, pair_constants)
+            timings = _time_lists(sim, args)
     displacement = np.array(displacement)
     rows = []
     for skin in args.skins:
@@ -141,8 +138,7 @@ def main() -> None:
     out.write_text(json.dumps(result, indent=1))
 
 
-def _time_lists(sim, args, build_cells, find_neighbors, make_grid, PairBuffers,
-                pair_constants) -> dict:
+def _time_lists(sim, args) -> dict:
     """On the current state: the engine's list, and per skin the build within h + s and the
     filter pass to h."""
     pos = sim.state.position

@@ -7,8 +7,8 @@ steps, so that the fluid is in motion, then times every pass of a step on that s
 ``--repeat`` times (the median is printed), together with the bytes each pass reads and writes
 per fluid particle (from the arrays it touches: per pair, the neighbour index and the stored
 gradient; per particle, its own arrays and the neighbours' values it gathers) and the time of
-an empty parallel region. The machine's busy share (other processes, from /proc/stat) during
-the timing is printed too. Results go to benchmarks/results/profile_passes_r*.json.
+an empty parallel region. The share of the cores other processes used during the timing
+(benchmarks/_machine.py) is printed too. Results go to benchmarks/results/profile_passes_r*.json.
 """
 
 from __future__ import annotations
@@ -27,27 +27,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from _machine import OtherLoad  # noqa: E402
+
 
 @nb.njit(parallel=True, cache=True)
 def _empty_region(a):
     for i in nb.prange(a.shape[0]):
         a[i] += 1.0
-
-
-def _cpu_times() -> tuple[int, int, int]:
-    """(all cores' jiffies, idle jiffies, this process's jiffies) from /proc."""
-    with open("/proc/stat") as f:
-        values = [int(v) for v in f.readline().split()[1:]]
-    with open("/proc/self/stat") as f:
-        own = f.read().rsplit(")", 1)[1].split()
-    return sum(values), values[3] + values[4], int(own[11]) + int(own[12])
-
-
-def _other_share(before, after) -> float:
-    """The share of all cores that other processes used between two :func:`_cpu_times`."""
-    total = after[0] - before[0]
-    busy = total - (after[1] - before[1]) - (after[2] - before[2])
-    return max(busy, 0) / total if total else 0.0
 
 
 def profile(radius: float, steps: int, repeat: int) -> dict:
@@ -116,7 +102,7 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
         rows.append({"pass": name, "fn": fn, "bytes_per_particle": bytes_per_particle,
                      "calls_per_step": calls_per_step, "times": []})
 
-    busy0 = _cpu_times()
+    others = OtherLoad().start()
     t0 = time.perf_counter()
     empty = np.zeros(2 * nb.get_num_threads())
     _empty_region(empty)
@@ -174,9 +160,8 @@ def profile(radius: float, steps: int, repeat: int) -> dict:
         del r["fn"]
         r["ms"] = 1e3 * float(np.median(r.pop("times")))
         r["GB_per_s"] = r["bytes_per_particle"] * n / (r["ms"] * 1e-3) / 1e9
-    busy1 = _cpu_times()
+    busy_share = others.stop()
     elapsed = time.perf_counter() - t0
-    busy_share = _other_share(busy0, busy1)
     return {
         "date": date.today().isoformat(),
         "machine": f"{platform.machine()}, {nb.get_num_threads()} threads, "

@@ -67,19 +67,19 @@ def add_to_velocity(velocity, acceleration, dt):
 
 
 @nb.njit(cache=True, parallel=True)
-def count_outside(position, lower, upper, periodic):
-    """How many particles are non-finite or outside [lower, upper] on a non-periodic axis
-    (one pass and no temporaries: the removal of escaped particles looks closer only when
-    some are)."""
+def mark_outside(position, lower, upper, periodic, outside):
+    """outside[i] = particle i is non-finite or outside [lower, upper] on a non-periodic axis;
+    returns how many are (one pass, no temporaries)."""
     n, dim = position.shape
     count = 0
     for i in nb.prange(n):
-        out = 0
+        out = False
         for k in range(dim):
             x = position[i, k]
             if not np.isfinite(x):
-                out = 1
+                out = True
             elif not periodic[k] and (x < lower[k] or x > upper[k]):
-                out = 1
+                out = True
+        outside[i] = out
         count += out
     return count

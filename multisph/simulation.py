@@ -19,8 +19,8 @@ from multisph.effects import Effect
 from multisph.emitters import build_emitters
 from multisph.integrator import (
     add_to_velocity,
-    count_outside,
     integrate_positions,
+    mark_outside,
     max_predicted_speed,
     max_speed,
 )
@@ -112,18 +112,15 @@ class Simulation:
                                     extra_wall=s["viscosity"]["boundary"])
 
         if sim["domain_min"] is not None:
-            lower, upper = np.array(sim["domain_min"]), np.array(sim["domain_max"])
+            lower = np.array(sim["domain_min"], dtype=np.float64)
+            upper = np.array(sim["domain_max"], dtype=np.float64)
         else:
             allpts = np.concatenate([self.state.position.astype(np.float64), samples.position])
             margin = 2.0 * self.support_radius
             lower, upper = allpts.min(axis=0) - margin, allpts.max(axis=0) + margin
         self.domain_lower, self.domain_upper = lower, upper
         self.periodic = periodic
-        # the domain's bounds for the escape check, compared in float64 as NumPy compares a
-        # float32 position with a float64 bound
-        self._escape_lower = np.asarray(lower, dtype=np.float64)
-        self._escape_upper = np.asarray(upper, dtype=np.float64)
-        self._periodic_axes = np.array(periodic, dtype=np.bool_)
+        self._periodic_axes = np.array(periodic, dtype=np.bool_)  # for the escape check
         self.grid = make_grid(lower, upper, self.support_radius, periodic)
         self.period = self.grid.period.astype(self.dtype)
         self.wrap_lower = self.grid.lower.astype(self.dtype)
@@ -397,15 +394,9 @@ class Simulation:
         s.initialise(index, self.scene.settings)  # the plug-ins' fields, as for new particles
 
     def _remove_escaped(self) -> None:
-        pos = self.state.position
-        if count_outside(pos, self._escape_lower, self._escape_upper, self._periodic_axes) == 0:
-            return
-        outside = np.zeros(self.state.count, dtype=bool)
-        for k in range(self.dim):
-            if not self.periodic[k]:
-                outside |= (pos[:, k] < self.domain_lower[k]) | (pos[:, k] > self.domain_upper[k])
-        outside |= ~np.isfinite(pos).all(axis=1)
-        removed = int(outside.sum())
+        outside = self.work_array("escaped", (self.state.count,), np.bool_)
+        removed = mark_outside(self.state.position, self.domain_lower, self.domain_upper,
+                               self._periodic_axes, outside)
         if removed:
             self.state.take(np.flatnonzero(~outside))
             self.removed_count += removed

@@ -297,18 +297,6 @@ def _squared_distances(xi, yi, zi, cx, cy, cz, total, d2):
         d2[m] = dx * dx + dy * dy + dz * dz
 
 
-@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _count_within(xi, yi, zi, cx, cy, cz, total, h2):
-    """How many gathered candidates lie closer than h (vectorised)."""
-    count = np.int32(0)
-    for m in range(total):
-        dx = xi - cx[m]
-        dy = yi - cy[m]
-        dz = zi - cz[m]
-        count += np.int32(dx * dx + dy * dy + dz * dz < h2)
-    return count
-
-
 @nb.njit(cache=True, inline="always")
 def _select(i, exclude_self, cj, d2, total, h2, selected):
     """Write the buffer positions of the candidates closer than h (not i itself with
@@ -416,14 +404,11 @@ def _open_pass(query, source, lower, inverse_cell_size, dims, cell_start, order,
                 _gather_candidates(dim, source, dims, cell_start, order,
                                    (x_lo, x_hi, y_lo, y_hi, z_lo, z_hi), zero, cx, cy, cz, cj)
                 gathered = cell
-            if mode == 0:
-                # a query particle of the source set is its own candidate, at distance 0
-                counts[i] = _count_within(xi, yi, zi, cx, cy, cz, total, h2) - np.int32(
-                    exclude_self)
-                continue
             _squared_distances(xi, yi, zi, cx, cy, cz, total, d2)
             count = _select(i, exclude_self, cj, d2, total, h2, selected)
             counts[i] = count
+            if mode == 0:
+                continue
             slot = start[i]
             if mode == 2 and slot + count > start[i + 1]:
                 end[i] = -1
@@ -454,7 +439,7 @@ class PairBuffers:
     """
 
     def __init__(self, margin: float = 0.05) -> None:
-        self.margin = margin  # relative headroom of a one-pass list's work items
+        self.margin = margin  # relative headroom of a one-pass list's rows
         self._index = np.empty(0, dtype=np.int32)
         self._gradient: np.ndarray | None = None
         self.counts: np.ndarray | None = None  # (n,) neighbours of every particle, last list
@@ -467,26 +452,27 @@ class PairBuffers:
         return self._candidates
 
     def get(self, pairs: int, dim: int, dtype) -> tuple[np.ndarray, np.ndarray]:
+        """Storage for ``pairs`` pairs (its contents are whatever the last list left)."""
         g = self._gradient
-        if (pairs > self._index.shape[0] or g is None or g.shape[1] != dim
-                or g.dtype != dtype):
-            capacity = int(pairs * 1.1) + 16
-            self._index = np.empty(capacity, dtype=np.int32)
-            self._gradient = g = np.empty((capacity, dim), dtype=dtype)
-        return self._index[:pairs], g[:pairs]
+        if g is None or g.shape[1] != dim or g.dtype != dtype:
+            self._allocate(pairs, dim, dtype, kept=0)
+        return self.grow(pairs, kept=0)
 
     def grow(self, pairs: int, kept: int) -> tuple[np.ndarray, np.ndarray]:
         """Storage for ``pairs`` pairs that keeps the first ``kept`` of the current one (the
         same arrays while they have room)."""
-        old_index, old_gradient = self._index, self._gradient
-        if pairs <= old_index.shape[0]:
-            return old_index[:pairs], old_gradient[:pairs]
-        capacity = int(pairs * 1.1) + 16
-        self._index = np.empty(capacity, dtype=np.int32)
-        self._gradient = np.empty((capacity, old_gradient.shape[1]), dtype=old_gradient.dtype)
-        self._index[:kept] = old_index[:kept]
-        self._gradient[:kept] = old_gradient[:kept]
+        if pairs > self._index.shape[0]:
+            self._allocate(pairs, self._gradient.shape[1], self._gradient.dtype, kept)
         return self._index[:pairs], self._gradient[:pairs]
+
+    def _allocate(self, pairs: int, dim: int, dtype, kept: int) -> None:
+        capacity = int(pairs * 1.1) + 16
+        index = np.empty(capacity, dtype=np.int32)
+        gradient = np.empty((capacity, dim), dtype=dtype)
+        if kept:
+            index[:kept] = self._index[:kept]
+            gradient[:kept] = self._gradient[:kept]
+        self._index, self._gradient = index, gradient
 
     def reorder(self, order: np.ndarray) -> None:
         """The particles were reordered by ``order`` (new i is old order[i])."""
