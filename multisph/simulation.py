@@ -89,6 +89,7 @@ class Simulation:
         self.time_mode = t["mode"]
         self.cfl_factor = t["cfl_factor"]
         self.min_dt, self.max_dt, self.fixed_dt = t["min_dt"], t["max_dt"], t["dt"]
+        self.max_growth = t["max_growth"]
         self.end_time = sim["end_time"]
 
         self.particle_volume = scene.particle_volume  # V of every fluid particle (m = rho0 V)
@@ -326,6 +327,8 @@ class Simulation:
             dt = self.max_dt
             if vmax > 0.0:
                 dt = self.cfl_factor * 0.4 * self.particle_diameter / vmax
+            if self.step_count > 0:
+                dt = min(dt, self.max_growth * self.dt)
             dt = float(np.clip(dt, self.min_dt, self.max_dt))
         limit = min(self.solver.time_step_limit(self),
                     *(effect.time_step_limit(self) for effect in self.effects))
@@ -470,6 +473,7 @@ class Simulation:
 
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
+                "solver_step_cap": getattr(self.solver, "step_cap", None),
                 "removed_count": self.removed_count,
                 "emitters": [e.progress() for e in self.emitters]}
 
@@ -479,6 +483,8 @@ class Simulation:
         self.time = float(meta["time"])
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])
+        if meta.get("solver_step_cap") is not None:
+            self.solver.step_cap = float(meta["solver_step_cap"])
         self.removed_count = int(meta["removed_count"])
         for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
             emitter.set_progress(progress)

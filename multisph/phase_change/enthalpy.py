@@ -197,6 +197,17 @@ def initial_enthalpy(temperature, material, c, hb, tb, out):
 
 # ---------------------------------------------------------------------------- the plug-in
 
+@nb.njit(cache=True, parallel=True)
+def boussinesq_force(temperature, material, expansion, reference, gravity, acceleration):
+    """a_i += -beta_m (T_i - T_ref,m) g (:meth:`EnthalpyMethod.accelerate`)."""
+    n, dim = acceleration.shape
+    for i in nb.prange(n):
+        m = material[i]
+        factor = -expansion[m] * (temperature[i] - reference[m])
+        for k in range(dim):
+            acceleration[i, k] += factor * gravity[k]
+
+
 MAX_DENSITY_RATIO = 1000.0
 """The largest rest-density ratio between two materials that change into each other. The
 multiphase solvers carry density ratios to 1:1000 (air and water, Solenthaler & Pajarola 2008
@@ -294,6 +305,12 @@ class EnthalpyMethod(PhaseChangeModel):
             [m["latent_heat"] for m in materials], [m["hysteresis"] for m in materials])
         self.density = np.array([m["density"] for m in materials], dtype=np.float64)
         self.expansion = np.array([m["thermal_expansion"] for m in materials], dtype=np.float64)
+        # [heat] buoyancy = "boussinesq": rest densities and masses stay, and the expansion
+        # acts as a body force (accelerate); "expansion": it changes rest density and mass
+        self.boussinesq = settings.get("heat", {}).get("buoyancy") == "boussinesq"
+        self.gravity = np.asarray(settings["simulation"]["gravity"], dtype=np.float64)
+        self.density_expansion = np.zeros_like(self.expansion) if self.boussinesq \
+            else self.expansion
         reference = [m["reference_temperature"] if m["reference_temperature"] is not None
                      else m["temperature"] for m in materials]
         self.reference = np.array(reference, dtype=np.float64)
@@ -341,7 +358,7 @@ class EnthalpyMethod(PhaseChangeModel):
                       s.phase_switches, power, s.thermal_mass, dt, sim.particle_volume,
                       tab.specific_heat, tab.base_enthalpy, tab.base_temperature, tab.up,
                       tab.up_temperature, tab.up_latent, tab.up_band, tab.down, self.density,
-                      self.expansion, self.reference)
+                      self.density_expansion, self.reference)
 
     # ----------------------------------------------------------------- the step
     def prepare_particles(self, sim) -> None:
@@ -363,6 +380,18 @@ class EnthalpyMethod(PhaseChangeModel):
 
     def transport(self, sim, dt: float) -> None:
         self.apply_laws(sim)
+
+    def accelerate(self, sim) -> None:
+        """``[heat] buoyancy = "boussinesq"``: a_i += -beta_m (T_i - T_ref,m) g, the
+        Boussinesq body force per unit mass (Boussinesq 1903; Gray & Giorgini 1976, Int. J.
+        Heat Mass Transfer 19, eq. 1: density constant except in the gravity term, where
+        rho = rho0 (1 - beta (T - T_ref)), so that (rho - rho0) g / rho0 = -beta (T - T_ref) g).
+        """
+        if not self.boussinesq:
+            return
+        s = sim.state
+        boussinesq_force(s.temperature, s.material, self.expansion, self.reference,
+                         self.gravity.astype(s.acceleration.dtype), s.acceleration)
 
     def total_energy(self, sim) -> float:
         """sum_i M_i h_i (J; per metre of depth in 2D): changes only by the heat the walls,

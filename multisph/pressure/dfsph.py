@@ -65,6 +65,11 @@ class DFSPH(PressureSolver):
         "warm_start": ("bool", True, None, "Start each solve from half the last step's stiffness."),
         "relaxation": ("float", 1.0, (0.05, 1.0),
                        "Relaxation factor of the Jacobi update (1: DFSPH's own update)."),
+        "iteration_target": ("float", 0.5, (0.0, 1.0), (
+            "The time step follows the solve's convergence: a density solve that needs more "
+            "than this fraction of `max_iterations` (or does not converge) shortens the next "
+            "step, to at most half; the step then grows back by at most 5 % per step "
+            "(`[time] mode = \"cfl\"` only; 0: off).")),
         "linear_solver": ("choice", "auto", ("auto", *LINEAR_SOLVERS), (
             "The iteration of both solves: `jacobi`, DFSPH's own update (Bender & Koschier "
             "2017), or `cg`, conjugate gradients preconditioned with the DFSPH factor, for "
@@ -98,6 +103,8 @@ class DFSPH(PressureSolver):
         self.relaxation = float(settings.get("relaxation") or 1.0)
         self.linear_solver = linear_solver(settings)
         self._factor_pending = False  # alpha still to be computed by the divergence warm start
+        self.iteration_target = float(settings.get("iteration_target", 0.5)) * self.max_iterations
+        self.step_cap = float("inf")  # the convergence limit of the next step (time_step_limit)
 
     def prepare(self, sim) -> None:
         f = sim.compute_density()
@@ -159,6 +166,39 @@ class DFSPH(PressureSolver):
             if converged or iterations >= self.max_iterations:
                 return iterations, error
 
+    def follow_convergence(self, sim: Simulation, dt: float, iterations: int,
+                           converged: bool) -> None:
+        """The limit of the next step from this density solve's convergence, after the
+        iteration-count control of implicit SPH solvers (Ihmsen, Akinci, Gissler & Teschner
+        2010, "Boundary handling and adaptive time-stepping for PCISPH", sec. 5).
+
+        A Jacobi iteration's count grows with the step: the source it removes is the density
+        change that the step's velocities predict (about dt |v| / d plus g dt^2 / d), and the
+        smooth pressure modes of a deep fluid converge slowly (measured: a 2D tank at rest 40
+        rows deep needs 10, 45 and 89 iterations at 0.71, 1.67 and 2.64 ms). The CFL condition
+        sees none of this, and a solve that stops at ``max_iterations`` leaves compression that
+        the next steps turn into speed (that tank, at rest, blows up at t = 0.23 s under the
+        CFL step alone). So a solve with n iterations above the target n* (``iteration_target``
+        times ``max_iterations``) or unconverged limits the next step to
+        dt max(0.5, sqrt(n* / n)) (iterations grow about as dt^2 at rest, as dt^1.7 measured),
+        and the limit grows back by 5 % per step once the solves are within the target.
+        """
+        if self.iteration_target <= 0.0 or sim.time_mode != "cfl":
+            return
+        if not converged or iterations > self.iteration_target:
+            shrink = 0.5 if not converged else max(0.5, np.sqrt(self.iteration_target
+                                                                / iterations))
+            self.step_cap = shrink * dt
+        elif self.step_cap < float("inf"):
+            self.step_cap *= 1.05
+            if self.step_cap > sim.max_dt:
+                self.step_cap = float("inf")
+
+    def time_step_limit(self, sim: Simulation) -> float:
+        """The convergence limit of :meth:`follow_convergence` (inf while the solves converge
+        within their target)."""
+        return self.step_cap
+
     def solve_divergence(self, sim: Simulation) -> int:
         """The divergence-free solve on the velocities, with the last step's dt (Bender &
         Koschier 2017), or no divergence stiffness when it is off."""
@@ -173,6 +213,7 @@ class DFSPH(PressureSolver):
         """The constant-density solve; p = (k_density + k_divergence) rho^2."""
         s = sim.state
         iterations, error = self._solve(sim, dt, use_density=True)
+        self.follow_convergence(sim, dt, iterations, error <= self.max_density_error)
         # p = k rho^2 in the formulation's density (the relative density for density contrast)
         np.add(s.density_stiffness, s.divergence_stiffness, out=s.pressure)
         s.pressure *= sim.fields.density

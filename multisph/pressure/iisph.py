@@ -89,6 +89,7 @@ class IISPH(DFSPH):
                        "Start from half the last step's pressures (Ihmsen et al. 2014, sec. 3.3)."),
         "relaxation": ("float", 0.5, (0.05, 1.0),  # omega of the relaxed Jacobi iteration
                        "omega of the relaxed Jacobi iteration (Ihmsen et al. 2014, eq. 13-14)."),
+        "iteration_target": DFSPH.scene_keys["iteration_target"],
     }
     weighted_pairs_unclamped = False
     wall_pressure_unclamped = True  # its unclamped path is Jacobi too
@@ -131,6 +132,7 @@ class IISPH(DFSPH):
         p = k rho^2."""
         s = sim.state
         iterations, error = self._iterate(sim, dt)
+        self.follow_convergence(sim, dt, iterations, error <= self.max_density_error)
         # p = k rho^2 in the formulation's density
         s.pressure[:] = s.density_stiffness
         s.pressure *= sim.fields.density

@@ -106,6 +106,12 @@ class Cleary1999Heat(HeatModel):
         "ambient_coefficient": ("float", 0.0, "non-negative",
                                 "lambda of the ambient exchange dT/dt = -lambda (T - T_amb), "
                                 "1/s (0: none)."),
+        "buoyancy": ("choice", "expansion", ("expansion", "boussinesq"), (
+            "how a material's `thermal_expansion` (with `[phase_change] method = "
+            "\"enthalpy\"`) makes buoyancy: `expansion`, the rest density and mass follow "
+            "rho0 (1 - beta (T - T_ref)); `boussinesq`, rest density and mass stay and every "
+            "particle feels the body force -beta (T - T_ref) g per unit mass (the Boussinesq "
+            "approximation).")),
     }
     table_keys = {
         "materials": {
@@ -156,6 +162,11 @@ class Cleary1999Heat(HeatModel):
     @classmethod
     def check_complete(cls, scene: dict) -> list:
         out = []
+        if (scene["heat"].get("buoyancy") == "boussinesq"
+                and scene.get("phase_change", {}).get("method", "none") == "none"):
+            out.append(("[heat]", "buoyancy", "boussinesq",
+                        "needs the materials' thermal_expansion, which [phase_change] method = "
+                        "'enthalpy' provides"))
         for i, m in enumerate(scene["materials"], 1):
             if m["specific_heat"] is None:
                 out.append((f"[[materials]] #{i}", "specific_heat", None,

@@ -158,6 +158,11 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "gravity), the speed in the CFL condition is at least this multiple of "
             "2 sqrt(g H), the front speed of Ritter's dam-break solution, so that a column "
             "released at rest does not start at `max_dt`. 0: off."),
+        "max_growth": (
+            "Mode `cfl`: a step is at most this factor longer than the one before. At the end "
+            "of the start-up the CFL step of a fluid at rest jumps to `max_dt` (7x in one step "
+            "in a 2D tank 40 rows deep, which then blows up); 1.1 lets the step grow 7x in 20 "
+            "steps."),
     },
     "pressure": {
         "solver": (

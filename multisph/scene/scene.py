@@ -76,6 +76,7 @@ TIME_KEYS = {
     # this multiple of 2 sqrt(g H), H the initial fluid's height (Simulation.choose_time_step);
     # 0: off
     "startup_speed": ("float", 1.0, (0.0, 10.0)),
+    "max_growth": ("float", 1.1, (1.0, 1e3)),
 }
 OUTPUT_KEYS = {
     # one frame per 1000 s up to a million per second: the frame schedule's tolerance is
