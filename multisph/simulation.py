@@ -30,6 +30,12 @@ from multisph.multiphase import FORMULATIONS, SolverFields
 from multisph.neighbors import PairBuffers, build_cells, find_neighbors, make_grid
 from multisph.phase_change import build_phase_change
 from multisph.pressure import PRESSURE_SOLVERS
+from multisph.pressure.hydrostatic import (
+    add_reference_pressure,
+    reduced_gravity,
+    reference_density,
+    split_applies,
+)
 from multisph.scalars import build_scalar_transport
 from multisph.scene import Scene
 from multisph.shifting import SHIFTING_MODELS
@@ -138,6 +144,12 @@ class Simulation:
         self.formulation = FORMULATIONS[s["multiphase"]["formulation"]](s["multiphase"])
         self.fields: SolverFields | None = None
         self.solver = PRESSURE_SOLVERS[s["pressure"]["solver"]](s["pressure"])
+        # [pressure] hydrostatic_split: the solve works on p - p_ref, p_ref the hydrostatic
+        # field of rho_ref (0: no split; multisph.pressure.hydrostatic)
+        self.reference_density = reference_density(s) if split_applies(s) else 0.0
+        heights = self.state.position.astype(np.float64) @ self.gravity.astype(np.float64)
+        self.reference_top = (self.reference_density * float(heights.min())
+                              if self.reference_density and heights.size else 0.0)
         self.viscosity = VISCOSITY_MODELS[s["viscosity"]["method"]](s["viscosity"])
         self.tension = build_tension_models(s)
         self.shifting = SHIFTING_MODELS[s["shifting"]["method"]](s["shifting"])
@@ -283,9 +295,21 @@ class Simulation:
     # -------------------------------------------------------------- the step
     def non_pressure_acceleration(self) -> None:
         """a = g + the accelerations of the effects (viscosity, tension, adhesion...)."""
-        self.state.acceleration[:] = self.gravity
+        if self.reference_density:  # the hydrostatic split: the reduced gravity
+            reduced_gravity(self.gravity, self.dtype(self.reference_density),
+                            self.state.density, self.state.acceleration)
+        else:
+            self.state.acceleration[:] = self.gravity
         for effect in self.effects:
             effect.accelerate(self)
+
+    def add_reference_pressure(self) -> None:
+        """The hydrostatic split's reference field into ``state.pressure`` (after a solve),
+        so that it holds the pressure itself: p = p' + rho_ref g . (x - x_top)."""
+        if self.reference_density:
+            add_reference_pressure(self.state.position, self.gravity,
+                                   self.dtype(self.reference_density),
+                                   self.dtype(self.reference_top), self.state.pressure)
 
     def correct_velocities(self) -> dict:
         """The effects' velocity corrections after the pressure solve (XSPH, implicit

@@ -51,6 +51,7 @@ class PressureSolver:
         with sim.timer("pressure"):
             sim.begin_projection()
             figures = self.solve_pressure(sim, dt)
+            sim.add_reference_pressure()
             sim.end_projection()
         with sim.timer("other"):
             effect_figures = sim.correct_velocities()

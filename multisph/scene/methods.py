@@ -115,7 +115,8 @@ KEYED_TABLES = ("materials", "fluid_blocks", "emitters", "boundaries")
 SECTIONS: dict[str, MethodSection] = {
     "pressure": MethodSection(
         {"solver": Selector("multisph.pressure:PRESSURE_SOLVERS", "dfsph")},
-        {"clamp_negative": ("bool", True, None)},
+        {"clamp_negative": ("bool", True, None),
+         "hydrostatic_split": ("choice", "auto", ("auto", "off"))},
         per_selection=True),
     "viscosity": MethodSection(
         {"method": Selector("multisph.viscosity:VISCOSITY_MODELS", "none")},

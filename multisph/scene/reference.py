@@ -173,6 +173,13 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "surfaces). `false` for closed or periodic domains: DFSPH then solves for both "
             "signs (with conjugate gradients unless `linear_solver = \"jacobi\"`), IISPH drops "
             "its clamp p >= 0, WCSPH keeps negative Tait pressures."),
+        "hydrostatic_split": (
+            "`auto`: with `clamp_negative = false` (a domain without a free surface), DFSPH "
+            "and IISPH solve for the deviation from the hydrostatic pressure of the lightest "
+            "material, whose force is exact (the reduced gravity g (1 - rho_ref / rho)), so that "
+            "the background pressure does not hold small density differences still "
+            "(docs/methods.md); not with adami2012 wall pressures or a mixture model. `off`: "
+            "never."),
     },
     "multiphase": {
         "formulation": (

@@ -38,11 +38,11 @@ DEVIATION_LIMIT = 2.0  # percent
 
 
 def column_scene(across: int, max_dt: float | None = None,
-                 startup_speed: float | None = None) -> Scene:
+                 startup_speed: float | None = None, **time_keys) -> Scene:
     """The column of width a and height 2a, ``across`` particles across; ``[time]`` at its
     defaults except the keys given."""
     radius = WIDTH / across / 2.0
-    time_table = {}
+    time_table = dict(time_keys)
     if max_dt is not None:
         time_table["max_dt"] = max_dt
     if startup_speed is not None:

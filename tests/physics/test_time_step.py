@@ -35,7 +35,8 @@ def test_tall_column_start_converges_only_with_the_startup_speed():
 
 def test_startup_speed_and_duration():
     """The first step of a fluid at rest is 0.4 d / (2 sqrt(g H)) (H: the fluid's height plus
-    a diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt."""
+    a diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt, reached by
+    steps at most ``[time] max_growth`` (1.1) times longer than the one before."""
     sim = Simulation(column_scene(40))
     height = 2.0 * WIDTH  # the lattice spans 2a minus a diameter; H adds it back
     assert sim.startup_speed == pytest.approx(2.0 * np.sqrt(G * height), rel=1e-9)
@@ -44,7 +45,16 @@ def test_startup_speed_and_duration():
     assert info["dt"] == pytest.approx(0.4 * sim.particle_diameter / sim.startup_speed,
                                        rel=1e-12)
     sim.time = sim.startup_duration
-    assert sim.choose_time_step() == sim.max_dt  # the column barely moves in one step
+    first = info["dt"]
+    assert sim.choose_time_step() == pytest.approx(1.1 * first, rel=1e-12)
+    while sim.dt < sim.max_dt:  # the column barely moves in these steps
+        before = sim.dt
+        assert sim.choose_time_step() == pytest.approx(min(1.1 * before, sim.max_dt),
+                                                       rel=1e-12)
+    free = Simulation(column_scene(40, max_growth=1000.0))
+    free.step()
+    free.time = free.startup_duration
+    assert free.choose_time_step() == free.max_dt
     halved = Simulation(column_scene(40, startup_speed=2.0))
     assert halved.step()["dt"] == pytest.approx(0.5 * info["dt"], rel=1e-12)
 
