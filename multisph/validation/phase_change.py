@@ -159,7 +159,7 @@ def plateau_run(cells: int = 8, latent: float = LATENT, steps_per_plateau: int =
 # --------------------------------------------------------------------- lava lamp
 LAMP_WIDTH, LAMP_HEIGHT = 0.1, 0.2  # m
 LAMP_HOT, LAMP_COLD = 380.0, 260.0  # K, the plate and the lid
-LAMP_EXPANSION = 1.0e-2  # 1/K, the wax's beta
+LAMP_EXPANSION = 7.0e-4  # 1/K, the wax's beta (liquid paraffin, about 7e-4 1/K)
 LAMP_AMBIENT, LAMP_COOLING = 260.0, 0.25  # K and 1/s: Newton cooling of the whole lamp
 LAMP_COLUMNS, LAMP_END = 16, 8.0  # the validation case's lattice and duration (s)
 
@@ -171,7 +171,7 @@ def lava_lamp_data(columns: int = 30, end_time: float = 6.0, expansion: float = 
                    cooling: float = LAMP_COOLING) -> dict:
     """A closed 2D lamp, W x H = 0.1 x 0.2 m, full of water with a wax blob (a disc of 0.4 W)
     resting on a hot plate held at 380 K under a lid held at 260 K. The wax's rest density is
-    1000 (1 - beta (T - 300)) kg/m^3 (beta = 1e-2 1/K), the water's 1000 kg/m^3: heated on the
+    1000 (1 - beta (T - 300)) kg/m^3 (beta = 7e-4 1/K), the water's 1000 kg/m^3: heated on the
     plate the wax rises, cooled it sinks. The wax conducts well (alpha = 1e-3 m^2/s) and the
     water poorly (1e-5 m^2/s), so that the blob heats and cools as a whole; the whole lamp
     loses heat to the room by Newton cooling, dT/dt = -lambda (T - T_amb) (``ambient`` T_amb =
@@ -188,7 +188,9 @@ def lava_lamp_data(columns: int = 30, end_time: float = 6.0, expansion: float = 
         "name": "lava_lamp_2d",
         "simulation": {"dimension": 2, "particle_radius": 0.5 * d, "end_time": end_time},
         "time": {"max_dt": max_dt},
-        "pressure": {"solver": "dfsph", "max_density_error": 0.01},
+        # a closed lamp: pressures of both signs, and the hydrostatic split that lets a small
+        # density difference move the wax (multisph.pressure.hydrostatic)
+        "pressure": {"solver": "dfsph", "max_density_error": 0.01, "clamp_negative": False},
         "viscosity": {"method": "morris1997", "boundary": "no_slip"},
         "heat": {"method": "cleary1999", "ambient_temperature": ambient,
                  "ambient_coefficient": cooling},

@@ -6,7 +6,8 @@ A fluid at rest in a closed tank has the hydrostatic pressure p = rho0 g (H - y)
 
 - ``tanks_at_rest``: a 2D tank three times as wide as deep, 20 to 80 rows deep, with each
   solver, ``[time]`` at its defaults, Morris viscosity of water (nu = 1e-6 m^2/s) with free-slip
-  and no-slip walls: no blow-up, and the largest speed after 1 s below 1 % of sqrt(g H).
+  and no-slip walls, open (a free surface) and closed (filled): no blow-up, and the largest
+  speed after 1 s below 1 % of sqrt(g H).
 - ``time_step_sweep``: a 1 m x 1 m closed box, filled or half filled, g in {1, 10, 100} m/s^2,
   nu in {1e-6, 1e-4, 1e-2, 1e-1} m^2/s (Morris, no-slip), 20 and 40 particles across, each
   solver, with ``max_dt`` raised to 0.05 s so that the controller's own limits choose the step:
@@ -31,6 +32,7 @@ QUICK_REST_ROWS = (20,)
 REST_END = 3.0  # s
 QUICK_REST_END = 1.5
 SETTLE = 1.0  # s; the largest speed is taken after this
+KINDS = ("open", "closed")  # headroom above a free surface, or a box the water fills
 SPEED_LIMIT = 1.0  # percent of sqrt(g H)
 SWEEP_GRAVITY = (1.0, 10.0, 100.0)
 SWEEP_VISCOSITY = (1e-6, 1e-4, 1e-2, 1e-1)
@@ -46,13 +48,17 @@ def tank_scene(solver: str, rows: int, depth: float, width: float, height: float
                name: str = "tank") -> Scene:
     """Water ``depth`` deep in a closed 2D box ``width`` x ``height``, ``rows`` particle rows
     deep, Morris viscosity ``viscosity`` with ``wall`` walls, the solver's and ``[time]``'s
-    defaults (``max_dt`` if given)."""
+    defaults (``max_dt`` if given). A box the water fills (``height == depth``) has no free
+    surface and takes ``clamp_negative = false``, as such a scene should."""
     radius = depth / rows / 2.0
+    pressure = {"solver": solver}
+    if height <= depth:
+        pressure["clamp_negative"] = False
     return Scene.from_dict({
         "name": name,
         "simulation": {"dimension": 2, "particle_radius": radius, "gravity": [0.0, -gravity]},
         "time": {} if max_dt is None else {"max_dt": max_dt},
-        "pressure": {"solver": solver},
+        "pressure": pressure,
         "viscosity": {"method": "morris1997", "boundary": wall},
         "materials": [{"name": "water", "density": 1000.0, "viscosity": viscosity}],
         "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [width, depth]}],
@@ -98,11 +104,12 @@ def run_tanks(quick: bool) -> CaseResult:
     g = 9.81
     scale = float(np.sqrt(g * REST_DEPTH))
     figures, series = [], []
-    for solver, rows, wall in itertools.product(solvers, rows_list, walls):
-        scene = tank_scene(solver, rows, REST_DEPTH, 3.0 * REST_DEPTH, 1.5 * REST_DEPTH, g,
-                           1e-6, wall, name=f"rest_{solver}_{rows}_{wall}")
+    for solver, rows, wall, kind in itertools.product(solvers, rows_list, walls, KINDS):
+        height = (1.5 if kind == "open" else 1.0) * REST_DEPTH
+        scene = tank_scene(solver, rows, REST_DEPTH, 3.0 * REST_DEPTH, height, g,
+                           1e-6, wall, name=f"rest_{solver}_{rows}_{wall}_{kind}")
         r = run_at_rest(scene, end, SETTLE)
-        label = f"{solver}, {rows} rows, {wall}"
+        label = f"{solver}, {rows} rows, {wall}, {kind}"
         figures += [
             Figure(f"blow-up, {label}", r["blowup"], 0, "<=", note=r["error"]),
             Figure(f"max speed after {SETTLE:g} s, {label}", 100.0 * r["late_speed"] / scale,
@@ -121,7 +128,8 @@ def run_tanks(quick: bool) -> CaseResult:
     ax.grid(alpha=0.3)
     setup = (f"2D tank {REST_DEPTH:g} m deep, 3x as wide, {', '.join(map(str, rows_list))} rows, "
              f"{', '.join(solvers)}, Morris nu = 1e-6 ({', '.join(walls)}), defaults, to "
-             f"{end:g} s")
+             f"{end:g} s; open: headroom of half the depth above a free surface; closed: "
+             "the water fills the box (clamp_negative = false)")
     return CaseResult(figures, setup, [("largest speed at rest", fig)])
 
 

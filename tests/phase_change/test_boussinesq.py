@@ -10,17 +10,29 @@ from multisph.scene import SceneError
 from multisph.validation import phase_change as P
 
 
-def _lamp(buoyancy: str, expansion: float = 1e-2) -> Simulation:
+def _lamp(buoyancy: str, expansion: float = 1e-2, split: str = "auto") -> Simulation:
     data = P.lava_lamp_data(12, 1.0, expansion=expansion, max_dt=0.002)
     data["heat"]["buoyancy"] = buoyancy
+    data["pressure"]["hydrostatic_split"] = split
     return Simulation(Scene.from_dict(data))
 
 
 def test_boussinesq_force_is_minus_beta_dT_g_and_keeps_rest_density():
     """After one step on the hot plate: a_i = g (1 - beta (T_i - T_ref)) for every wax
     particle, exactly, without any pressure; rest densities and masses are those of the
-    start. Under ``expansion`` the same wax has rest densities 1000 (1 - beta dT) instead."""
-    sim = _lamp("boussinesq")
+    start. Under ``expansion`` the same wax has rest densities 1000 (1 - beta dT) instead.
+    With the hydrostatic split of the closed lamp, gravity is the reduced gravity
+    g (1 - rho_ref / rho_i) and the Boussinesq force comes on top."""
+    split = _lamp("boussinesq")
+    split.step()
+    split.viscosity.accelerate = lambda _sim: None
+    split.non_pressure_acceleration()
+    w = split.state.material == 1
+    reduced = 1.0 - 1000.0 / split.state.density[w]
+    dT_split = split.state.temperature[w] - 300.0
+    assert np.allclose(split.state.acceleration[w],
+                       np.outer(reduced - 1e-2 * dT_split, split.gravity), rtol=1e-12, atol=1e-12)
+    sim = _lamp("boussinesq", split="off")
     sim.step()
     s = sim.state
     wax = s.material == 1
@@ -36,7 +48,7 @@ def test_boussinesq_force_is_minus_beta_dT_g_and_keeps_rest_density():
     assert np.all(s.rest_density == 1000.0)
     assert np.array_equal(s.mass, mass0)
     assert np.all(np.isfinite(viscous_free))
-    mass_based = _lamp("expansion")
+    mass_based = _lamp("expansion", split="off")
     mass_based.step()
     m = mass_based.state
     assert np.allclose(m.rest_density[m.material == 1],

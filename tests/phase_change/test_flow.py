@@ -20,12 +20,13 @@ def _lamp_heights(expansion: float, end: float) -> np.ndarray:
 
 
 def test_lava_lamp_heated_wax_rises_and_cooled_wax_sinks():
-    """The wax blob on the hot plate rises 2.4 cm in 2 s, cools (Newton cooling to 260 K)
-    below its neutral 300 K and sinks 1.1 cm by 5 s; without thermal expansion (the same
+    """With paraffin's own expansion (7e-4 1/K) the wax blob on the hot plate rises 1.35 cm
+    (a third of its diameter) by 1.7 s, cools (Newton cooling to 260 K) below its neutral
+    300 K and sinks 1.8 cm by 6 s on this 12 x 24 lattice; without thermal expansion (the same
     scene, beta = 0) it stays."""
-    _, rise, fall = P.lamp_cycle(_lamp_heights(P.LAMP_EXPANSION, 5.0))
-    assert rise > 0.02
-    assert fall > 0.005
+    _, rise, fall = P.lamp_cycle(_lamp_heights(P.LAMP_EXPANSION, 6.0))
+    assert rise > 0.01
+    assert fall > 0.01
     still = _lamp_heights(0.0, 2.0)
     assert np.max(np.abs(still - still[0])) < 0.005
 
