@@ -104,7 +104,11 @@ def run_tanks(quick: bool) -> CaseResult:
     g = 9.81
     scale = float(np.sqrt(g * REST_DEPTH))
     figures, series = [], []
-    for solver, rows, wall, kind in itertools.product(solvers, rows_list, walls, KINDS):
+    combos = [(solver, rows, wall, kind)
+              for solver, rows, wall, kind in itertools.product(solvers, rows_list, walls, KINDS)
+              # no-slip walls for DFSPH only, which every scene uses by default
+              if wall == "free_slip" or solver == "dfsph"]
+    for solver, rows, wall, kind in combos:
         height = (1.5 if kind == "open" else 1.0) * REST_DEPTH
         scene = tank_scene(solver, rows, REST_DEPTH, 3.0 * REST_DEPTH, height, g,
                            1e-6, wall, name=f"rest_{solver}_{rows}_{wall}_{kind}")
