@@ -198,6 +198,11 @@ def describe(scene: Scene) -> list[str]:
                  f"{math.floor(end_time * s['output']['fps'] + 1e-9) + 1} frames at "
                  f"{s['output']['fps']:g} fps")
 
+    if sim.reference_density:
+        lines.append(f"hydrostatic split: on (a domain without a free surface; the solve works "
+                     f"on the deviation from the hydrostatic pressure of "
+                     f"{sim.reference_density:g} kg/m^3)")
+
     # Memory: particle arrays plus CSR neighbour lists (an int32 index and a gradient per pair),
     # for the particles of the blocks and those the emitters add by the end time.
     emitted = sum(e.total_by(end_time) for e in sim.emitters)

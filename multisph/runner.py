@@ -322,7 +322,10 @@ def check_time_step(sim: Simulation, end_time: float, until_given: bool = False)
     limit, kind = min(limits, key=lambda item: item[0])
     if not limit > 0.0:
         limit = 0.0
-    if kind == "pressure":
+    if kind == "pressure" and s["pressure"]["solver"] != "wcsph":
+        where, key, value = "[simulation]", "gravity", s["simulation"]["gravity"]
+        what = f"the {s['pressure']['solver']} body-force limit 0.1 sqrt(d / |g|)"
+    elif kind == "pressure":
         p = s["pressure"]
         key = next((k for k in ("sound_speed", "stiffness") if p.get(k) is not None),
                    "exponent")

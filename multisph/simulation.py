@@ -303,6 +303,16 @@ class Simulation:
         for effect in self.effects:
             effect.accelerate(self)
 
+    def body_force_magnitude(self) -> float:
+        """|g|, or under the hydrostatic split the largest |g (1 - rho_ref / rho0_i)| of the
+        reduced gravity (inf-safe: a tiny positive number without gravity)."""
+        g = float(np.linalg.norm(self.gravity))
+        if self.reference_density and self.state.count:
+            rest = self.state.rest_density
+            g *= float(max(abs(1.0 - self.reference_density / float(rest.min())),
+                           abs(1.0 - self.reference_density / float(rest.max()))))
+        return max(g, 1e-300)
+
     def add_reference_pressure(self) -> None:
         """The hydrostatic split's reference field into ``state.pressure`` (after a solve),
         so that it holds the pressure itself: p = p' + rho_ref g . (x - x_top)."""
@@ -498,6 +508,7 @@ class Simulation:
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
                 "solver_step_cap": getattr(self.solver, "step_cap", None),
+                "solver_shrunk_at": getattr(self.solver, "_shrunk_at", None),
                 "removed_count": self.removed_count,
                 "emitters": [e.progress() for e in self.emitters]}
 
@@ -509,6 +520,7 @@ class Simulation:
         self.dt = float(meta["dt"])
         if meta.get("solver_step_cap") is not None:
             self.solver.step_cap = float(meta["solver_step_cap"])
+            self.solver._shrunk_at = meta.get("solver_shrunk_at")
         self.removed_count = int(meta["removed_count"])
         for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
             emitter.set_progress(progress)

@@ -263,28 +263,29 @@ def test_blow_up_exits_3_and_keeps_last_good_outputs(tmp_path, capsys):
 
 def test_unconverged_pressure_solve_is_warned_and_logged(tmp_path, capsys):
     """A tall 2D column (100 rows) at max_dt = 5 ms without the start-up speed ([time]
-    startup_speed = 0; the default keeps the first steps short enough to converge): the second
-    step's density solve stops at max_iterations above its tolerance (measured: 0.064 % after
-    100 iterations, tolerance 0.05 %), and the run says so once, with the step, the error and
-    what to change, and counts it in log.csv. At max_dt = 1 ms it converges and says
-    nothing."""
+    startup_speed = 0; the default keeps the first steps short enough to converge) and with
+    max_iterations = 20: the fourth step's density solve stops at max_iterations above its
+    tolerance (at DFSPH's body-force limit of 2.26 ms it needs 93 iterations), and the run says
+    so once, with the step, the error and what to change, and counts it in log.csv. At
+    max_dt = 1 ms and 100 iterations it converges and says nothing."""
 
-    def tall_column(max_dt):
+    def tall_column(max_dt, max_iterations=100):
         def edit(d):
             d["simulation"].update(particle_radius=0.0025, end_time=0.015)
             d["time"] = {"max_dt": max_dt, "startup_speed": 0.0}
+            d["pressure"] = {**d.get("pressure", {}), "max_iterations": max_iterations}
             d["viscosity"] = {"method": "xsph", "xsph_factor": 0.01}
             d["fluid_blocks"][0].update(min=[0.0, 0.0], max=[0.25, 0.5])
             d["boundaries"][0].update(min=[0.0, 0.0], max=[1.4, 0.75], layers=2)
         return edit
 
     out_dir = tmp_path / "out"
-    code, _, err = run_cli(capsys, "run", write_scene(tmp_path, tall_column(0.005)), "--out",
+    code, _, err = run_cli(capsys, "run", write_scene(tmp_path, tall_column(0.005, 20)), "--out",
                            out_dir, "--no-progress")
     assert code == 0, err
     warnings = [line for line in err.splitlines() if "pressure solve stopped" in line]
     assert len(warnings) == 1, err
-    assert "step 2 " in warnings[0] and "max_iterations = 100" in warnings[0], warnings
+    assert "step 4 " in warnings[0] and "max_iterations = 20" in warnings[0], warnings
     assert "max_density_error = 0.05 %" in warnings[0] and "max_dt" in warnings[0], warnings
     # the start-up speed is off here, and the warning points to it
     assert "startup_speed at its default 1" in warnings[0], warnings

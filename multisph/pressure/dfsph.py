@@ -33,6 +33,9 @@ if TYPE_CHECKING:
     from multisph.simulation import Simulation
 
 LINEAR_SOLVERS = ("jacobi", "cg")
+BODY_FORCE_LIMIT = 0.1
+"""C of the body-force limit dt <= C sqrt(d / |g|) of DFSPH and IISPH
+(:meth:`DFSPH.time_step_limit`)."""
 
 
 def linear_solver(settings: dict) -> str:
@@ -105,6 +108,7 @@ class DFSPH(PressureSolver):
         self._factor_pending = False  # alpha still to be computed by the divergence warm start
         self.iteration_target = float(settings.get("iteration_target", 0.5)) * self.max_iterations
         self.step_cap = float("inf")  # the convergence limit of the next step (time_step_limit)
+        self._shrunk_at: int | None = None  # the iterations of the solve that last lowered it
 
     def prepare(self, sim) -> None:
         f = sim.compute_density()
@@ -181,23 +185,45 @@ class DFSPH(PressureSolver):
         CFL step alone). So a solve with n iterations above the target n* (``iteration_target``
         times ``max_iterations``) or unconverged limits the next step to
         dt max(0.5, sqrt(n* / n)) (iterations grow about as dt^2 at rest, as dt^1.7 measured),
-        and the limit grows back by 5 % per step once the solves are within the target.
+        and the limit grows back by 5 % per step once the solves are within the target. Only the
+        part of the source that the step adds shrinks with the step; compression already in the
+        positions must be removed within a shorter step faster, which kicks harder (measured: a
+        column 100 rows high at max_iterations = 20, unconverged from its fourth step on, halved
+        its step five times and blew up at step 18). So a limit is lowered again only if the
+        last lowering reduced the count; otherwise it is held.
         """
         if self.iteration_target <= 0.0 or sim.time_mode != "cfl":
             return
         if not converged or iterations > self.iteration_target:
+            if self._shrunk_at is not None and iterations >= self._shrunk_at:
+                return  # the last shortening did not lower the count: hold the limit
             shrink = 0.5 if not converged else max(0.5, np.sqrt(self.iteration_target
                                                                 / iterations))
             self.step_cap = shrink * dt
-        elif self.step_cap < float("inf"):
+            self._shrunk_at = iterations
+            return
+        self._shrunk_at = None
+        if self.step_cap < float("inf"):
             self.step_cap *= 1.05
             if self.step_cap > sim.max_dt:
                 self.step_cap = float("inf")
 
     def time_step_limit(self, sim: Simulation) -> float:
         """The convergence limit of :meth:`follow_convergence` (inf while the solves converge
-        within their target)."""
-        return self.step_cap
+        within their target) and the body-force limit dt <= C sqrt(d / |g|).
+
+        The body-force limit is Monaghan's (1992, Annu. Rev. Astron. Astrophys. 30, sec. 10:
+        dt <= 0.25 sqrt(h / |f|)) with the constant measured for a projection under gravity:
+        with its solves converged within a few iterations, a half-filled 1 m box at
+        g = 100 m/s^2 (20 across, d = 5 cm, max_dt = 0.05 s) blows up once g dt^2 reaches 0.15 d
+        (dt = 8.7 ms) and filled boxes at 0.034-0.07 d, while g dt^2 <= 0.025 d runs; C = 0.1
+        (g dt^2 <= 0.01 d) holds in `multisph validate time_step_sweep`. Under the hydrostatic
+        split |g| is that of the reduced gravity. Mode ``fixed`` keeps its step.
+        """
+        if sim.time_mode != "cfl":
+            return float("inf")
+        return min(self.step_cap, BODY_FORCE_LIMIT * np.sqrt(sim.particle_diameter
+                                                             / sim.body_force_magnitude()))
 
     def solve_divergence(self, sim: Simulation) -> int:
         """The divergence-free solve on the velocities, with the last step's dt (Bender &

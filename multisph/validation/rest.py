@@ -10,8 +10,8 @@ A fluid at rest in a closed tank has the hydrostatic pressure p = rho0 g (H - y)
   speed after 1 s below 1 % of sqrt(g H).
 - ``time_step_sweep``: a 1 m x 1 m closed box, filled or half filled, g in {1, 10, 100} m/s^2,
   nu in {1e-6, 1e-4, 1e-2, 1e-1} m^2/s (Morris, no-slip), 20 and 40 particles across, each
-  solver, with ``max_dt`` raised to 0.05 s so that the controller's own limits choose the step:
-  no blow-up to 2 s.
+  solver, every other key at its default (clamped solves too) and ``max_dt`` raised to 0.05 s
+  so that the controller's own limits choose the step: no blow-up to 2 s.
 """
 
 from __future__ import annotations
@@ -45,14 +45,17 @@ QUICK_SWEEP = (("dfsph", 10.0, 1e-6, 20, 1.0), ("dfsph", 100.0, 1e-6, 20, 0.5),
 
 def tank_scene(solver: str, rows: int, depth: float, width: float, height: float,
                gravity: float, viscosity: float, wall: str, max_dt: float | None = None,
-               name: str = "tank") -> Scene:
+               name: str = "tank", clamp: bool | None = None) -> Scene:
     """Water ``depth`` deep in a closed 2D box ``width`` x ``height``, ``rows`` particle rows
     deep, Morris viscosity ``viscosity`` with ``wall`` walls, the solver's and ``[time]``'s
-    defaults (``max_dt`` if given). A box the water fills (``height == depth``) has no free
-    surface and takes ``clamp_negative = false``, as such a scene should."""
+    defaults (``max_dt`` if given). ``clamp``: ``[pressure] clamp_negative``; by default
+    false for a box the water fills (no free surface, as such a scene should set it), else
+    true."""
     radius = depth / rows / 2.0
     pressure = {"solver": solver}
-    if height <= depth:
+    if clamp is None:
+        clamp = height > depth
+    if not clamp:
         pressure["clamp_negative"] = False
     return Scene.from_dict({
         "name": name,
@@ -153,8 +156,9 @@ def run_sweep(quick: bool) -> CaseResult:
     for solver, g, nu, across, fill in combos:
         # `across` particles over the 1 m width; the fill's depth in the same spacing
         rows = int(round(across * fill))
+        # every key at its default, clamp_negative too (as the sweep's user would leave it)
         scene = tank_scene(solver, rows, fill, 1.0, 1.0, g, nu, "no_slip", max_dt=0.05,
-                           name=f"sweep_{solver}_{g:g}_{nu:g}_{across}_{fill:g}")
+                           name=f"sweep_{solver}_{g:g}_{nu:g}_{across}_{fill:g}", clamp=True)
         r = run_at_rest(scene, end, 0.0)
         blowups += r["blowup"]
         label = f"{solver}, g {g:g}, nu {nu:g}, {across} across, fill {fill:g}"

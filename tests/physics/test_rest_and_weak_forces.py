@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from multisph import Scene, Simulation
+from multisph.pressure import dfsph
 from multisph.simulation import BlowUpError
 from multisph.validation import lock_exchange as L
 from multisph.validation.rest import run_at_rest, tank_scene
@@ -24,35 +25,60 @@ def _filled_box(time: dict) -> Scene:
         "boundaries": [{"type": "box", "min": [0.0, 0.0], "max": [1.0, 1.0]}]})
 
 
-def test_default_time_step_runs_the_filled_box_that_the_cfl_step_blows_up():
-    """Under the CFL step and the viscous limit alone (no growth limit, no convergence limit)
-    the box blows up at step 301 (149 m/s, after unconverged solves); the default controls
-    run it to 1 s without an unconverged solve."""
+def test_default_time_step_runs_the_filled_box_that_the_cfl_step_blows_up(monkeypatch):
+    """Under the CFL step and the viscous limit alone (no growth limit, no convergence or
+    body-force limit) the box blows up at step 301 (149 m/s, after unconverged solves); the
+    default controls run it to 1 s without an unconverged solve."""
     r = run_at_rest(_filled_box({}), 1.0, 0.0)
     assert r["blowup"] == 0 and r["unconverged"] == 0, r["error"]
+    monkeypatch.setattr(dfsph, "BODY_FORCE_LIMIT", np.inf)
     sim = Simulation(_filled_box({"max_growth": 1000.0}))
     sim.solver.iteration_target = 0.0
     with pytest.raises(BlowUpError):
         sim.run_until(1.0)
 
 
+def test_body_force_limit_runs_the_deep_box_at_high_gravity(monkeypatch):
+    """A half-filled 1 m box at g = 100 m/s^2, 20 across (d = 5 cm), max_dt = 0.05 s: its
+    solves converge within 25 iterations, yet without the body-force limit the step grows to
+    8.7 ms (g dt^2 = 0.15 d) and the water explodes by t = 0.2 s (150 m/s); with it (2.2 ms)
+    its largest speed stays near 1 m/s, below sqrt(2 g H) = 10 m/s, the speed of a fall from
+    the surface to the floor."""
+    scene = tank_scene("dfsph", 10, 0.5, 1.0, 1.0, 100.0, 1e-6, "no_slip", max_dt=0.05,
+                       clamp=True)
+    bound = np.sqrt(2.0 * 100.0 * 0.5)
+    r = run_at_rest(scene, 0.5, 0.0)
+    assert r["blowup"] == 0 and r["late_speed"] < 0.3 * bound, r
+    monkeypatch.setattr(dfsph, "BODY_FORCE_LIMIT", np.inf)
+    r = run_at_rest(scene, 0.5, 0.0)
+    assert r["blowup"] == 1 or r["late_speed"] > bound
+
+
 def test_convergence_limit_shortens_the_step_after_a_slow_solve():
     """follow_convergence: a solve of n > n* iterations caps the next step at
-    dt max(0.5, sqrt(n* / n)); an unconverged one halves it; the cap grows back by 5 % per
-    step and is lifted above max_dt."""
+    dt max(0.5, sqrt(n* / n)), an unconverged one at dt / 2; a lowering that did not lower the
+    count is not repeated (the limit is held); the cap grows back by 5 % per step and is
+    lifted above max_dt; the body-force limit 0.1 sqrt(d / g) remains."""
     sim = Simulation(_filled_box({}))
     solver = sim.solver
-    target = solver.iteration_target
-    assert target == 50.0
+    assert solver.iteration_target == 50.0
     solver.follow_convergence(sim, 0.004, 80, True)
-    assert solver.time_step_limit(sim) == pytest.approx(0.004 * np.sqrt(50.0 / 80.0))
+    first = 0.004 * np.sqrt(50.0 / 80.0)
+    assert solver.step_cap == pytest.approx(first)
+    solver.follow_convergence(sim, first, 60, True)  # fewer, still above the target
+    second = first * np.sqrt(50.0 / 60.0)
+    assert solver.step_cap == pytest.approx(second)
+    solver.follow_convergence(sim, second, 70, True)  # the lowering did not help: held
+    assert solver.step_cap == pytest.approx(second)
+    solver.follow_convergence(sim, second, 10, True)
+    assert solver.step_cap == pytest.approx(1.05 * second)
+    assert solver.time_step_limit(sim) == pytest.approx(1.05 * second)
     solver.follow_convergence(sim, 0.004, 100, False)
-    assert solver.time_step_limit(sim) == pytest.approx(0.002)
-    solver.follow_convergence(sim, 0.002, 10, True)
-    assert solver.time_step_limit(sim) == pytest.approx(0.0021)
+    assert solver.step_cap == pytest.approx(0.002)
     solver.step_cap = 0.049
     solver.follow_convergence(sim, 0.049, 10, True)
-    assert solver.time_step_limit(sim) == float("inf")
+    assert solver.step_cap == float("inf")
+    assert solver.time_step_limit(sim) == pytest.approx(0.1 * np.sqrt(0.025 / 7.1))
 
 
 def test_closed_tank_at_rest_stays_at_rest():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from multisph import Scene, Simulation
+from multisph.pressure import dfsph
 from multisph.io.checkpoint import load_checkpoint, save_checkpoint
 from multisph.scene import SceneError
 from multisph.validation.tall_column import WIDTH, column_scene
@@ -20,23 +21,29 @@ def _steps(sim: Simulation, count: int) -> list[dict]:
     return [dict(sim.step()) for _ in range(count)]
 
 
-def test_tall_column_start_converges_only_with_the_startup_speed():
+def test_tall_column_start_converges_only_with_the_startup_speed(monkeypatch):
     """80 particles across, 160 rows, default [time]: every density solve of the first 10 ms
-    converges. Without the start-up speed the first steps are 5 ms long and the second and
-    third solves stop at max_iterations (measured; the column blows up at step 18)."""
+    converges. Without the start-up speed the body-force limit 0.1 sqrt(d / g) = 1.36 ms
+    alone keeps the first three solves converged; without either, the first steps are 5 ms
+    long and the second and third solves stop at max_iterations (measured; the column blows
+    up at step 18)."""
     sim = Simulation(column_scene(80))
     infos = []
     while sim.time < 0.01:
         infos.append(sim.step())
     assert all(info["converged"] for info in infos), [info["density_error"] for info in infos]
+    body_force_only = Simulation(column_scene(80, startup_speed=0.0))
+    assert all(info["converged"] for info in _steps(body_force_only, 3))
+    monkeypatch.setattr(dfsph, "BODY_FORCE_LIMIT", np.inf)
     off = Simulation(column_scene(80, startup_speed=0.0))
     assert sum(not info["converged"] for info in _steps(off, 3)) >= 1
 
 
 def test_startup_speed_and_duration():
     """The first step of a fluid at rest is 0.4 d / (2 sqrt(g H)) (H: the fluid's height plus
-    a diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt, reached by
-    steps at most ``[time] max_growth`` (1.1) times longer than the one before."""
+    a diameter); from t = sqrt(2 H / g) on the plain CFL condition gives max_dt, here capped by
+    DFSPH's body-force limit, reached by steps at most ``[time] max_growth`` (1.1) times longer
+    than the one before."""
     sim = Simulation(column_scene(40))
     height = 2.0 * WIDTH  # the lattice spans 2a minus a diameter; H adds it back
     assert sim.startup_speed == pytest.approx(2.0 * np.sqrt(G * height), rel=1e-9)
@@ -47,14 +54,16 @@ def test_startup_speed_and_duration():
     sim.time = sim.startup_duration
     first = info["dt"]
     assert sim.choose_time_step() == pytest.approx(1.1 * first, rel=1e-12)
-    while sim.dt < sim.max_dt:  # the column barely moves in these steps
+    # the body-force limit 0.1 sqrt(d / g) of DFSPH, 1.93 ms at d = 3.65 mm
+    limit = 0.1 * np.sqrt(sim.particle_diameter / G)
+    assert sim.solver.time_step_limit(sim) == pytest.approx(limit, rel=1e-6)
+    while sim.dt < limit * (1.0 - 1e-9):  # the column barely moves in these steps
         before = sim.dt
-        assert sim.choose_time_step() == pytest.approx(min(1.1 * before, sim.max_dt),
-                                                       rel=1e-12)
+        assert sim.choose_time_step() == pytest.approx(min(1.1 * before, limit), rel=1e-6)
     free = Simulation(column_scene(40, max_growth=1000.0))
     free.step()
     free.time = free.startup_duration
-    assert free.choose_time_step() == free.max_dt
+    assert free.choose_time_step() == pytest.approx(limit, rel=1e-6)
     halved = Simulation(column_scene(40, startup_speed=2.0))
     assert halved.step()["dt"] == pytest.approx(0.5 * info["dt"], rel=1e-12)
 
