@@ -138,7 +138,7 @@ def run_lock(contrast: float, form: str, rows: int, settings: dict | None = None
 @case("lock_exchange", "Lock exchange: gravity currents at 10 %, 1 % and 0.1 % contrast",
       reference="Benjamin 1968 (Fr = 1/2); Shin, Dalziel & Linden 2004; Hartel, Meiburg & "
                 "Necker 2000 (0.41-0.47)",
-      expected_seconds=3000.0, quick_seconds=60.0)
+      expected_seconds=250.0, quick_seconds=15.0)
 def run(quick: bool) -> CaseResult:
     rows = QUICK_ROWS if quick else ROWS
     contrasts = QUICK_CONTRASTS if quick else CONTRASTS
@@ -157,10 +157,10 @@ def run(quick: bool) -> CaseResult:
         figures.append(Figure(f"Froude number (upper), {label}", r["froude"],
                               FROUDE_LIMITS[1], "<="))
         ax.plot(r["times"] * scale / DEPTH, r["fronts"] / DEPTH, lw=1, label=label)
-    tt = np.linspace(0.0, 2.2 / 0.5, 20)
+    tt = np.linspace(0.0, 6.0, 20)
     ax.plot(tt, 0.5 * tt, "k--", lw=1, label="Fr = 0.5")
     ax.plot(tt, 0.42 * tt, "k:", lw=1, label="Fr = 0.42")
-    ax.set_xlim(0.0, 12.0)
+    ax.set_xlim(0.0, 6.0)
     ax.set_ylim(0.0, 2.4)
     ax.set_xlabel("t sqrt(g' H) / H")
     ax.set_ylabel("front distance from the lock / H")
