@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from multisph import Scene, Simulation
-from multisph.pressure import dfsph
 from multisph.io.checkpoint import load_checkpoint, save_checkpoint
+from multisph.pressure import dfsph
 from multisph.scene import SceneError
 from multisph.validation.tall_column import WIDTH, column_scene
 
