@@ -308,7 +308,6 @@ class EnthalpyMethod(PhaseChangeModel):
         # [heat] buoyancy = "boussinesq": rest densities and masses stay, and the expansion
         # acts as a body force (accelerate); "expansion": it changes rest density and mass
         self.boussinesq = settings.get("heat", {}).get("buoyancy") == "boussinesq"
-        self.gravity = np.asarray(settings["simulation"]["gravity"], dtype=np.float64)
         self.density_expansion = np.zeros_like(self.expansion) if self.boussinesq \
             else self.expansion
         reference = [m["reference_temperature"] if m["reference_temperature"] is not None
@@ -391,7 +390,7 @@ class EnthalpyMethod(PhaseChangeModel):
             return
         s = sim.state
         boussinesq_force(s.temperature, s.material, self.expansion, self.reference,
-                         self.gravity.astype(s.acceleration.dtype), s.acceleration)
+                         sim.gravity, s.acceleration)
 
     def total_energy(self, sim) -> float:
         """sum_i M_i h_i (J; per metre of depth in 2D): changes only by the heat the walls,

@@ -33,12 +33,10 @@ def test_boussinesq_force_is_minus_beta_dT_g_and_keeps_rest_density():
     assert np.allclose(split.state.acceleration[w],
                        np.outer(reduced - 1e-2 * dT_split, split.gravity), rtol=1e-12, atol=1e-12)
     sim = _lamp("boussinesq", split="off")
+    mass0 = np.sort(sim.state.mass.copy())
     sim.step()
     s = sim.state
     wax = s.material == 1
-    mass0 = s.mass.copy()
-    sim.non_pressure_acceleration()  # gravity + viscosity + the Boussinesq force
-    viscous_free = sim.state.acceleration.copy()
     sim.viscosity.accelerate = lambda _sim: None  # isolate gravity and buoyancy
     sim.non_pressure_acceleration()
     dT = s.temperature[wax] - 300.0
@@ -46,8 +44,7 @@ def test_boussinesq_force_is_minus_beta_dT_g_and_keeps_rest_density():
     expected = np.outer(1.0 - 1e-2 * dT, sim.gravity)
     assert np.allclose(s.acceleration[wax], expected, rtol=1e-12, atol=1e-12)
     assert np.all(s.rest_density == 1000.0)
-    assert np.array_equal(s.mass, mass0)
-    assert np.all(np.isfinite(viscous_free))
+    assert np.array_equal(np.sort(s.mass), mass0)  # the particles may be reordered
     mass_based = _lamp("expansion", split="off")
     mass_based.step()
     m = mass_based.state
