@@ -507,8 +507,7 @@ class Simulation:
 
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
-                "solver_step_cap": getattr(self.solver, "step_cap", None),
-                "solver_shrunk_at": getattr(self.solver, "_shrunk_at", None),
+                "solver": self.solver.checkpoint_meta(),
                 "removed_count": self.removed_count,
                 "emitters": [e.progress() for e in self.emitters]}
 
@@ -518,9 +517,7 @@ class Simulation:
         self.time = float(meta["time"])
         self.step_count = int(meta["step_count"])
         self.dt = float(meta["dt"])
-        if meta.get("solver_step_cap") is not None:
-            self.solver.step_cap = float(meta["solver_step_cap"])
-            self.solver._shrunk_at = meta.get("solver_shrunk_at")
+        self.solver.restore_meta(meta.get("solver", {}))
         self.removed_count = int(meta["removed_count"])
         for emitter, progress in zip(self.emitters, meta.get("emitters", []), strict=False):
             emitter.set_progress(progress)

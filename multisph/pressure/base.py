@@ -77,3 +77,11 @@ class PressureSolver:
 
     def time_step_limit(self, sim: Simulation) -> float:
         return float("inf")
+
+    def checkpoint_meta(self) -> dict:
+        """The solver's state beyond the particle arrays that a resumed run needs to continue
+        bit-identically (JSON-encodable)."""
+        return {}
+
+    def restore_meta(self, meta: dict) -> None:
+        """Take back what :meth:`checkpoint_meta` gave."""

@@ -225,6 +225,14 @@ class DFSPH(PressureSolver):
         return min(self.step_cap, BODY_FORCE_LIMIT * np.sqrt(sim.particle_diameter
                                                              / sim.body_force_magnitude()))
 
+    def checkpoint_meta(self) -> dict:
+        """The convergence limit's state (:meth:`follow_convergence`)."""
+        return {"step_cap": self.step_cap, "shrunk_at": self._shrunk_at}
+
+    def restore_meta(self, meta: dict) -> None:
+        self.step_cap = float(meta.get("step_cap", float("inf")))
+        self._shrunk_at = meta.get("shrunk_at")
+
     def solve_divergence(self, sim: Simulation) -> int:
         """The divergence-free solve on the velocities, with the last step's dt (Bender &
         Koschier 2017), or no divergence stiffness when it is off."""

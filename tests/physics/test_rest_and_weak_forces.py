@@ -2,6 +2,8 @@
 full sizes): the default time step in a filled box, a closed tank at rest, and a lock exchange
 of 1 % density difference, each with the wrong variant that fails."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -75,6 +77,10 @@ def test_convergence_limit_shortens_the_step_after_a_slow_solve():
     assert solver.time_step_limit(sim) == pytest.approx(1.05 * second)
     solver.follow_convergence(sim, 0.004, 100, False)
     assert solver.step_cap == pytest.approx(0.002)
+    # a resumed run continues with the same limit (checkpoint metadata, JSON)
+    resumed = Simulation(_filled_box({})).solver
+    resumed.restore_meta(json.loads(json.dumps(solver.checkpoint_meta())))
+    assert (resumed.step_cap, resumed._shrunk_at) == (solver.step_cap, 100)
     solver.step_cap = 0.049
     solver.follow_convergence(sim, 0.049, 10, True)
     assert solver.step_cap == float("inf")
