@@ -1,11 +1,14 @@
 """Buoyancy from the rest densities alone: a light blob rises, a heavy blob sinks (2D).
 
-A circular blob (radius 6 spacings) of density 500 or 2000 in a closed box of fluid of density
-1000, kinematic viscosity 0.05 m^2/s in both (Reynolds number about 0.1). Its terminal speed is
-compared with a low-Reynolds estimate: buoyancy Delta rho g pi R^2 against Faxen's drag on a
-cylinder between two walls (:func:`faxen_terminal_speed`). The estimate is for a rigid cylinder,
-so the blob, whose inside also flows, may move somewhat faster: the check requires the sign and
-a factor of 3.
+A circular blob (radius 6 spacings) of density 500, 990, 999 or 2000 in a closed box of fluid of
+density 1000, kinematic viscosity 0.05 m^2/s in both (Reynolds number about 0.1 and below). Its
+terminal speed is compared with a low-Reynolds estimate: buoyancy Delta rho g pi R^2 against
+Faxen's drag on a cylinder between two walls (:func:`faxen_terminal_speed`). The estimate is
+for a rigid cylinder, so the blob, whose inside also flows, may move somewhat faster: the check
+requires the sign and a factor of 3. In the Stokes regime the speed is proportional to the
+density difference, so the 1 % and 0.1 % blobs' speeds per estimate must match the 50 % blob's
+within 10 % (no 2D analytic speed of a fluid cylinder between walls is at hand to compare each
+with directly).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import time
 import numpy as np
 
 from multisph import Scene, Simulation
-from multisph.validation.case import CaseResult, Figure, case
+from multisph.validation.case import CaseResult, Figure, case, subplots
 
 RADIUS = 0.01
 WIDTH = 0.4
@@ -27,14 +30,17 @@ NU = 0.05  # m^2/s: Stokes regime (Re ~ 0.1)
 AMBIENT = 1000.0
 
 
-def blob_simulation(blob_density: float, formulation: str = "density_contrast") -> Simulation:
+def blob_simulation(blob_density: float, formulation: str = "density_contrast",
+                    clamp_negative: bool = False) -> Simulation:
     """Ambient fluid in a closed box; particles within BLOB_RADIUS of the centre get the blob's
-    rest density (mass rho0 V, the shared particle volume)."""
+    rest density (mass rho0 V, the shared particle volume). The box has no free surface, so its
+    solves take both signs (and the hydrostatic split) unless ``clamp_negative``."""
     scene = Scene.from_dict({
         "name": "blob",
         "simulation": {"dimension": 2, "particle_radius": RADIUS},
         "time": {"max_dt": 0.001},
-        "pressure": {"solver": "dfsph", "max_density_error": 0.01, "clamp_negative": True},
+        "pressure": {"solver": "dfsph", "max_density_error": 0.01,
+                     "clamp_negative": clamp_negative},
         "viscosity": {"method": "morris1997", "boundary": "no_slip"},
         "multiphase": {"formulation": formulation},
         "materials": [{"name": "ambient", "density": AMBIENT, "viscosity": NU},
@@ -83,7 +89,7 @@ def run_case(quick: bool) -> CaseResult:
     figures = []
     window = (0.3, 0.8)
     speeds = {}
-    for density in (500.0, 2000.0, AMBIENT):
+    for density in (500.0, 2000.0, 990.0, 999.0, AMBIENT):
         start = time.perf_counter()
         sim = blob_simulation(density)
         velocity = speeds[density] = blob_velocity(sim, *window)
@@ -99,20 +105,27 @@ def run_case(quick: bool) -> CaseResult:
             figures.append(Figure(f"{label}: speed / Faxen estimate (upper)",
                                   velocity / estimate, 3.0, "<"))
         figures.append(Figure(f"{label}: run time", time.perf_counter() - start, unit="s"))
-    from matplotlib.figure import Figure as MplFigure
-
-    fig = MplFigure(figsize=(6.4, 4.2), dpi=100)
-    ax = fig.add_subplot()
-    d = np.linspace(-600.0, 1100.0, 50)
-    ax.plot(d, [-faxen_terminal_speed(x) * 100 for x in d], "k--", label="Faxen estimate")
-    ax.fill_between(d, [-faxen_terminal_speed(x) * 100 / 3 for x in d],
-                    [-faxen_terminal_speed(x) * 300 for x in d], color="0.9", label="factor 3")
-    ax.plot([k - AMBIENT for k in speeds], [v * 100 for v in speeds.values()], "o",
-            label="multisph")
-    ax.set_xlabel("blob density - ambient (kg/m^3)")
-    ax.set_ylabel("rise speed (cm/s)")
-    ax.set_ylim(-15, 15)
-    ax.legend()
-    return CaseResult(figures, setup="box 0.4 x 0.6 m, blob radius 0.06 m, r = 0.01 m, DFSPH, "
-                      "Morris viscosity 0.05 m^2/s, no-slip walls; mean speed 0.3-0.8 s",
+    # Stokes regime: the speed is proportional to the density difference, so the speed per
+    # Faxen estimate of the 1 % and 0.1 % blobs matches the 50 % blob's
+    reference = speeds[500.0] / -faxen_terminal_speed(500.0 - AMBIENT)
+    for density in (990.0, 999.0):
+        ratio = speeds[density] / -faxen_terminal_speed(density - AMBIENT)
+        figures.append(Figure(f"blob {density:g}: speed per density difference / the 500 "
+                              "blob's - 1", ratio / reference - 1.0, 0.1, "abs<",
+                              note="Stokes regime: U proportional to the density difference"))
+    fig, ax = subplots(figsize=(6.4, 4.2))
+    d = np.logspace(0.0, 3.0, 20)
+    ax.loglog(d, [faxen_terminal_speed(x) * 100 for x in d], "k--", label="Faxen estimate")
+    ax.fill_between(d, [faxen_terminal_speed(x) * 100 / 3 for x in d],
+                    [faxen_terminal_speed(x) * 300 for x in d], color="0.9", label="factor 3")
+    moved = [(abs(k - AMBIENT), v) for k, v in speeds.items() if k != AMBIENT]
+    ax.loglog([a for a, _ in moved], [abs(v) * 100 for _, v in moved], "o",
+              label="multisph (|speed|; light blobs rise, the heavy one sinks)")
+    ax.set_xlabel("|blob density - ambient| (kg/m^3)")
+    ax.set_ylabel("|speed| (cm/s)")
+    ax.legend(fontsize=8)
+    return CaseResult(figures, setup="closed box 0.4 x 0.6 m, blob radius 0.06 m, r = 0.01 m, "
+                      "DFSPH (clamp_negative = false, hydrostatic split), Morris viscosity "
+                      "0.05 m^2/s, no-slip walls; blobs of 1 % to 100 % contrast; mean speed "
+                      "0.3-0.8 s",
                       plots=[("Rise speed against the density difference", fig)])

@@ -39,10 +39,25 @@ def test_light_blob_rises_at_its_terminal_speed():
 
 
 def test_equal_density_blob_is_much_slower():
-    """Control: a blob of the ambient density has no buoyancy. It still drifts with the box's
-    settling flow (about 1.2 cm/s here, between 0.3 and 0.8 s: a tank started without
-    pressure sloshes for seconds, see test_two_layer.py), which must stay well below the
-    buoyant speeds (3.3 and 4.0 cm/s measured)."""
+    """Control: a blob of the ambient density has no buoyancy; in the closed box (hydrostatic
+    split) nothing moves. With clamped solves the box's settling flow carries it at about
+    1.2 cm/s between 0.3 and 0.8 s, which still stays below the buoyant speeds."""
     sim = blob_simulation(AMBIENT)
     velocity = blob_velocity(sim, 0.3, 0.8)
-    assert abs(velocity) < 0.4 * faxen_terminal_speed(500.0), velocity
+    assert abs(velocity) < 1e-6 * faxen_terminal_speed(500.0), velocity
+    clamped = blob_simulation(AMBIENT, clamp_negative=True)
+    assert abs(blob_velocity(clamped, 0.3, 0.8)) < 0.4 * faxen_terminal_speed(500.0)
+
+
+def test_one_percent_blob_rises_in_proportion_to_its_buoyancy():
+    """Stokes regime: the speed is proportional to the density difference. The 1 % blob's
+    speed per Faxen estimate is within 10 % of the 50 % blob's (measured 1.206 against 1.127:
+    +7 %). With clamped solves (no hydrostatic split) the background pressure holds it, and
+    the box's settling flow carries it down at 9 mm/s, 12 times its estimate the wrong way."""
+    def ratio(density, clamp=False):
+        sim = blob_simulation(density, clamp_negative=clamp)
+        return blob_velocity(sim, 0.3, 0.8) / -faxen_terminal_speed(density - AMBIENT)
+
+    reference = ratio(500.0)
+    assert abs(ratio(990.0) / reference - 1.0) < 0.1
+    assert ratio(990.0, clamp=True) < 0.0
