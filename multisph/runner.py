@@ -51,6 +51,7 @@ from multisph.io.checkpoint import CHECKPOINT_PATTERN
 from multisph.neighbors import make_grid
 from multisph.post.picture import write_picture
 from multisph.post.render import MIXED_FIELDS, mixed_colors
+from multisph.pressure.dfsph import BODY_FORCE_LIMIT
 from multisph.scene import Scene, SceneError
 from multisph.scene.scene import MAX_PARTICLES, lattice_count
 from multisph.simulation import BlowUpError, Simulation
@@ -324,7 +325,8 @@ def check_time_step(sim: Simulation, end_time: float, until_given: bool = False)
         limit = 0.0
     if kind == "pressure" and s["pressure"]["solver"] != "wcsph":
         where, key, value = "[simulation]", "gravity", s["simulation"]["gravity"]
-        what = f"the {s['pressure']['solver']} body-force limit 0.1 sqrt(d / |g|)"
+        what = (f"the {s['pressure']['solver']} body-force limit {BODY_FORCE_LIMIT:g} "
+                "sqrt(d / |g|)")
     elif kind == "pressure":
         p = s["pressure"]
         key = next((k for k in ("sound_speed", "stiffness") if p.get(k) is not None),
