@@ -159,7 +159,7 @@ def describe(scene: Scene) -> list[str]:
     sim = build_simulation(scene)
     s = scene.settings
     dim = scene.dim
-    n_fluid, n_boundary = sim.state.count, sim.boundary.count
+    n_fluid, n_boundary = sim.state.count, sim.boundary_samples.count
     itemsize = np.dtype(scene.dtype).itemsize
     lines = [
         f"scene: {scene.name} ({scene.source})",
@@ -173,6 +173,7 @@ def describe(scene: Scene) -> list[str]:
         lines.append(f"  {material['name']}: {int(count)} "
                      f"(rest density {material['density']:g} kg/m^3)")
     lines.append(f"boundary particles: {n_boundary}")
+    lines += [f"boundary {line}" for line in sim.volume_maps.summary()]
     lines += [f"body {line}" for line in sim.bodies.summary()]
     if sim.bodies.dynamic:
         lines.append(f"body coupling: {sim.bodies.coupling}")
@@ -215,7 +216,7 @@ def describe(scene: Scene) -> list[str]:
         lines.append(f"emitted particles by the end time: {bound}{emitted} "
                      f"({bound}{n_fluid + emitted} fluid particles then)")
     state_bytes = sim.state.nbytes() * (n_fluid + emitted) / max(n_fluid, 1)
-    boundary_bytes = sum(a.nbytes for a in vars(sim.boundary).values()
+    boundary_bytes = sum(a.nbytes for a in vars(sim.boundary_samples).values()
                          if isinstance(a, np.ndarray))
     per_particle = lattice_neighbors(dim, s["simulation"]["support_factor"])
     n_total = n_fluid + emitted

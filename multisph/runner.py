@@ -215,7 +215,9 @@ class _Run:
     def start_fresh(self, sim: Simulation) -> None:
         for note in self.scene.warnings():
             self.warn(note)
-        for line in sim.bodies.summary():  # on stdout: stderr holds warnings and errors
+        for line in sim.volume_maps.summary():  # on stdout: stderr holds warnings and errors
+            tqdm.write(f"boundary {line}", file=sys.stdout)
+        for line in sim.bodies.summary():
             tqdm.write(f"body {line}", file=sys.stdout)
         self.clean_previous_outputs()
         sim.prepare()
@@ -326,7 +328,7 @@ class _Run:
 
     # ---------------------------------------------------------------- outputs
     def write_boundary(self) -> None:
-        b = self.sim.boundary
+        b = self.sim.boundary_for_output()
         write_vtp(self.boundary_path, b.position, {"volume": b.volume})
 
     def write_frame(self, on_schedule: bool) -> None:
@@ -401,7 +403,7 @@ class _Run:
         write_picture(self.picture_path, sim.state.position, values,
                       field_name=self.picture_field,
                       title=f"{self.scene.name}   t = {sim.time:.4g} s",
-                      boundary_points=sim.boundary.position,
+                      boundary_points=sim.boundary_for_output().position,
                       categories=[m["name"] for m in materials] if categorical else None,
                       palette=palette, colors=colors)
 

@@ -16,6 +16,7 @@ import numpy as np
 from multisph.bodies.layer import Bodies
 from multisph.boundary import BOUNDARY_METHODS, build_boundary, sample_boundaries
 from multisph.boundary.adami2012 import WALL_PRESSURES
+from multisph.boundary.maps import VolumeMaps, map_region
 from multisph.effects import Effect, check_owners, ordered
 from multisph.emitters import build_emitters
 from multisph.integrator import (
@@ -123,7 +124,11 @@ class Simulation:
             lower = np.array(sim["domain_min"], dtype=np.float64)
             upper = np.array(sim["domain_max"], dtype=np.float64)
         else:
-            allpts = np.concatenate([self.state.position.astype(np.float64), samples.position])
+            # the volume-map entries' solids (no samples) count like sampled walls
+            solids = [np.array(map_region(spec, self.dim))[:, :self.dim]
+                      for spec in s["boundaries"] if spec.get("representation") == "volume_map"]
+            allpts = np.concatenate([self.state.position.astype(np.float64), samples.position,
+                                     *solids])
             margin = 2.0 * self.support_radius
             lower, upper = allpts.min(axis=0) - margin, allpts.max(axis=0) + margin
         self.domain_lower, self.domain_upper = lower, upper
@@ -136,8 +141,13 @@ class Simulation:
         integrate_positions(self.state.position, self.state.velocity, self.dtype(0.0),
                             self.wrap_lower, self.period)
 
-        self.boundary = build_boundary(samples, s["boundary_handling"]["method"], self.grid,
-                                       self.kernel_kind, self.particle_volume, self.dtype)
+        # the boundary samples (the walls' and bodies' particles), and the boundary the fluid's
+        # passes read: the samples, followed after every neighbour search by the virtual
+        # particles of the volume maps (multisph.boundary.maps) where there are maps
+        self.boundary_samples = build_boundary(samples, s["boundary_handling"]["method"],
+                                               self.grid, self.kernel_kind,
+                                               self.particle_volume, self.dtype)
+        self.boundary = self.boundary_samples
         self._b_lattice = samples.lattice.copy()
         self._boundary_method = s["boundary_handling"]["method"]
         # the samples with Akinci volumes, the moving ones (set by the bodies) and the walls'
@@ -151,7 +161,10 @@ class Simulation:
         self._b_touched = np.zeros(0, dtype=np.int64)  # samples whose volume moved bodies set
         # the pressure of the boundary particles in the fluid's pressure force
         self.wall_pressure = WALL_PRESSURES[s["boundary_handling"]["pressure"]]()
-        _, self._b_cell_start, self._b_order = build_cells(self.boundary.position, self.grid)
+        _, self._b_cell_start, self._b_order = build_cells(self.boundary_samples.position,
+                                                           self.grid)
+        # the entries given by volume maps (precomputed or from the disk cache)
+        self.volume_maps = VolumeMaps(self)
         # the entries that move (kinematic and dynamic bodies; multisph.bodies)
         self.bodies = Bodies(self)
 
@@ -269,12 +282,16 @@ class Simulation:
                                                   self.kernel_kind, exclude_self=True,
                                                   weights=self.formulation.neighbor_weights(self),
                                                   buffers=self._fluid_pairs, query_order=order)
-            self.boundary_neighbors = find_neighbors(pos, self.boundary.position, self.grid,
+            samples = self.boundary_samples
+            self.boundary_neighbors = find_neighbors(pos, samples.position, self.grid,
                                                      self._b_cell_start, self._b_order,
                                                      self.kernel_kind, exclude_self=False,
-                                                     weights=self.boundary.volume,
+                                                     weights=samples.volume,
                                                      buffers=self._boundary_pairs,
                                                      query_order=order)
+            if self.volume_maps:
+                self.boundary, self.boundary_neighbors = self.volume_maps.extend(
+                    self, samples, self.boundary_neighbors)
 
     def boundary_moved(self, moving: np.ndarray) -> None:
         """After bodies moved boundary samples: the boundary cells of the new positions and the
@@ -282,7 +299,7 @@ class Simulation:
         them within the support of a moving sample (the moving samples' own and the walls'
         next to them); the others keep their volumes of the static walls alone. ``moving``:
         the indices of the moving samples (the same set every call)."""
-        b = self.boundary
+        b = self.boundary_samples
         _, self._b_cell_start, self._b_order = build_cells(b.position, self.grid)
         self._prepared = False
         self._b_moving = moving
@@ -318,7 +335,7 @@ class Simulation:
     def _prepare_moving_volumes(self) -> None:
         """The walls' Akinci volumes without the bodies, and the static and moving samples
         with Akinci volumes (:meth:`boundary_moved`)."""
-        b = self.boundary
+        b = self.boundary_samples
         moving = np.zeros(b.count, dtype=bool)
         moving[self._b_moving] = True
         static = np.flatnonzero(~moving)
@@ -333,6 +350,13 @@ class Simulation:
         self._b_moving_akinci = np.flatnonzero(akinci & moving)
         self._b_fixed_position = b.position[self._b_fixed_akinci].copy()
         b.volume[:] = self._b_static_volume
+
+    def boundary_for_output(self):
+        """The boundary as frames and pictures show it: the samples, and the surface points
+        of the volume-map entries at their poses (volume 0)."""
+        if not self.volume_maps:
+            return self.boundary_samples
+        return self.volume_maps.surfaces(self, self.boundary_samples)
 
     def pair_arrays(self) -> tuple:
         """The fluid and boundary neighbour lists as the passes over pairs take them:

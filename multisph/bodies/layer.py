@@ -167,6 +167,14 @@ class Body:
     # of mass, or the pivot of a hinge)
     mass_offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
     shape_offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # the body frame's origin in the scene's coordinates (a volume map's frame is the scene's)
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # given by a volume map (multisph.boundary.maps): no boundary samples; ``local`` holds
+    # surface points for the contacts only
+    mapped: bool = False
+    # the boundary particles the fluid sees of this body in the step: its samples, then its
+    # virtual particles of the volume map
+    fluid: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def local_points(self, points: np.ndarray) -> np.ndarray:
         """World points (n, 3) in the frame of this body's solid (about its centre)."""
@@ -182,7 +190,7 @@ class Bodies:
         self.coupling = coupling_of(sim.scene.settings)
         self._factor_done = True
         self._extra_diagonal = np.zeros(0)
-        b = sim.boundary
+        b = sim.boundary_samples
         specs = sim.scene.settings["boundaries"]
         for number, spec in enumerate(specs):
             motion = spec.get("motion", "static")
@@ -212,13 +220,22 @@ class Bodies:
                 free[BODY_DOFS.index(name)] = False
             if sim.dim == 2:
                 free[[2, 3, 4]] = False
-            local = _pad3(b.position[index]) - centre
+            mapped = spec.get("representation") == "volume_map"
+            if mapped:  # surface points for the contacts (the fluid sees the map)
+                from multisph.boundary.shapes import sample_boundary
+
+                points, normals, _ = sample_boundary(spec, sim.particle_diameter,
+                                                     sim.periodic)
+            else:
+                points, normals = b.position[index], b.normal[index]
+            local = _pad3(points) - centre
             if kind == "mesh":  # its surface in the body frame, for contacts
                 size = (np.ascontiguousarray(mesh.vertices, dtype=np.float64) - centre,
                         np.ascontiguousarray(mesh.faces, dtype=np.int64))
-            body = Body(number, motion, index, local, _pad3(b.normal[index]), rigid, kind,
+            body = Body(number, motion, index, local, _pad3(normals), rigid, kind,
                         size, volume, free, float(spec.get("restitution", 0.2)),
                         float(spec.get("friction", 0.4)))
+            body.origin, body.mapped, body.fluid = centre.copy(), mapped, index
             body.mass_offset = offset
             body.shape_offset = shape_centre - centre if kind != "mesh" else np.zeros(3)
             if motion == "kinematic":
@@ -232,9 +249,11 @@ class Bodies:
                       if spec.get("motion", "static") == "static"
                       and spec["type"] in ("box", "box_obstacle", "sphere")]
         # the dynamic body (its index in ``dynamic``) of every boundary sample, -1 for others
-        self._body_of = np.full(b.count, -1, dtype=np.int32)
+        # (and of every virtual particle of the volume maps, from :meth:`prepare` on)
+        self._sample_body = np.full(b.count, -1, dtype=np.int32)
         for e, body in enumerate(self.dynamic):
-            self._body_of[body.index] = e
+            self._sample_body[body.index] = e
+        self._body_of = self._sample_body
         self.samples = (np.concatenate([body.index for body in self.bodies]) if self.bodies
                         else np.zeros(0, dtype=np.int64))  # every moving boundary sample
         if self.bodies:
@@ -243,6 +262,13 @@ class Bodies:
     @property
     def moving(self) -> bool:
         return bool(self.bodies)
+
+    def body_of_entry(self, entry: int) -> Body | None:
+        """The body of a ``[[boundaries]]`` entry (None: a static wall)."""
+        for body in self.bodies:
+            if body.entry == entry:
+                return body
+        return None
 
     @property
     def dynamic(self) -> list[Body]:
@@ -265,8 +291,10 @@ class Bodies:
     def place(self, sim) -> None:
         """The samples of every body at its pose, with their velocities and accelerations;
         then the boundary cells and the Akinci volumes of the new positions."""
-        b, dim = sim.boundary, sim.dim
+        b, dim = sim.boundary_samples, sim.dim
         for body in self.bodies:
+            if body.mapped:  # its map moves with its pose (multisph.boundary.maps)
+                continue
             r = body.rigid
             rotation = r.rotation
             arm = body.local @ rotation.T
@@ -285,6 +313,7 @@ class Bodies:
         under strong coupling the sums of :func:`multisph.bodies.forces.body_gradients` and
         the bodies' response coefficients for the iterations."""
         self._factor_done = False
+        self._attach_virtual(sim)
         for body in self.dynamic:
             body.impulse = np.zeros(3)
             body.angular_impulse = np.zeros(3)
@@ -294,7 +323,7 @@ class Bodies:
             body.start_angular_velocity = body.rigid.angular_velocity.copy()
             rotation = body.rigid.rotation
             body.world_inverse_inertia = rotation @ body.rigid.inverse_inertia @ rotation.T
-            body.arm = _pad3(sim.boundary.position[body.index]) - body.rigid.position
+            body.arm = _pad3(sim.boundary.position[body.fluid]) - body.rigid.position
         if not self.strong or not self.dynamic:
             return
         s, f, b, bl = sim.state, sim.fields, sim.boundary, sim.boundary_neighbors
@@ -371,7 +400,7 @@ class Bodies:
             torque = contacts[body.entry][1] + np.cross(body.rigid.rotation @ body.mass_offset,
                                                         body.rigid.mass * gravity)
             if viscous is not None:
-                f = _pad3(viscous[body.index])
+                f = _pad3(viscous[body.fluid])
                 force = force + _ordered_sum(f)
                 torque = torque + _ordered_sum(moment_sum(body.arm, f))
             body.contact_force = contacts[body.entry][0]
@@ -389,9 +418,9 @@ class Bodies:
         r.angular_velocity = np.where(free_w, body.start_angular_velocity
                                       + body.world_inverse_inertia
                                       @ (body.angular_impulse + body.fluid_angular_impulse), 0.0)
-        out = np.empty((body.index.size, sim.dim))
+        out = np.empty((body.fluid.size, sim.dim))
         point_velocities(r.velocity, r.angular_velocity, body.arm, out)
-        sim.boundary.velocity[body.index] = out
+        sim.boundary.velocity[body.fluid] = out
 
     def advance(self, sim, dt: float) -> None:
         """Move every body over the step dt: kinematic ones to their pose at t + dt, dynamic
@@ -436,8 +465,8 @@ class Bodies:
         position = _pad3(sim.boundary.position)
         forces, torques = {}, {}
         for body in self.dynamic:
-            f = per_sample[body.index]
-            arm = position[body.index] - body.rigid.position
+            f = per_sample[body.fluid]
+            arm = position[body.fluid] - body.rigid.position
             forces[body.entry] = _ordered_sum(f)
             torques[body.entry] = moment_sum(arm, f)
         return forces, torques
@@ -448,11 +477,11 @@ class Bodies:
         between two bodies."""
         out = {body.entry: [np.zeros(3), np.zeros(3)] for body in self.bodies}
         spacing = sim.particle_diameter
-        position = _pad3(sim.boundary.position)
-        velocity = _pad3(sim.boundary.velocity)
+        position = _pad3(sim.boundary_samples.position)
+        velocity = _pad3(sim.boundary_samples.velocity)
         gravity = _pad3(sim.gravity)
         for body in self.dynamic:
-            points = position[body.index]
+            points, point_velocity = self._surface(body, position, velocity)
             centre = body.rigid.position
             reach = self._reach(body)
             mass = body.rigid.mass
@@ -460,7 +489,7 @@ class Bodies:
                 if _far_from_wall(kind, wall_centre, size, centre, reach + spacing):
                     continue
                 phi, normal = signed_distance(kind, size, points - wall_centre, self.dim)
-                relative = velocity[body.index]
+                relative = point_velocity
                 self._contact(out[body.entry], None, points, [self._inertial(body)], phi,
                               normal, relative, mass, dt, spacing, body.restitution,
                               body.friction, mass * gravity)
@@ -474,7 +503,7 @@ class Bodies:
                 phi, normal = signed_distance(other.kind, other.size,
                                               other.local_points(points), self.dim)
                 normal = normal @ other.rigid.rotation.T
-                relative = velocity[body.index] - other.rigid.point_velocity(points)
+                relative = point_velocity - other.rigid.point_velocity(points)
                 pair_mass = mass
                 reaction = None
                 inertial = [self._inertial(body)]
@@ -487,6 +516,35 @@ class Bodies:
                               0.5 * (body.restitution + other.restitution),
                               0.5 * (body.friction + other.friction), np.zeros(3))
         return out
+
+    @staticmethod
+    def _surface(body: Body, position: np.ndarray,
+                 velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(points, velocities) of a body's surface for its contacts: its samples, or for a
+        volume map body its surface points at its pose."""
+        if not body.mapped:
+            return position[body.index], velocity[body.index]
+        r = body.rigid
+        points = body.local @ r.rotation.T + r.position
+        return points, r.point_velocity(points)
+
+    def _attach_virtual(self, sim) -> None:
+        """Each body's boundary particles of the step: its samples and the virtual particles
+        of its volume map (made by the neighbour search), and the dynamic body of each."""
+        maps = sim.volume_maps
+        if not maps or not self.bodies:
+            return
+        real = sim.boundary_samples.count
+        entry = maps.virtual_entry
+        self._body_of = np.concatenate([self._sample_body,
+                                        np.full(entry.size, -1, dtype=np.int32)])
+        dynamic = {body.entry: e for e, body in enumerate(self.dynamic)}
+        for body in self.bodies:
+            if not body.mapped:
+                continue
+            body.fluid = real + np.flatnonzero(entry == body.entry)
+            if body.entry in dynamic:
+                self._body_of[body.fluid] = dynamic[body.entry]
 
     @staticmethod
     def _inertial(body: Body) -> tuple[float, np.ndarray, np.ndarray]:
@@ -567,7 +625,7 @@ class Bodies:
             r = body.rigid
             where = f"[[boundaries]] #{body.entry + 1} ({body.kind}, {body.motion})"
             if body.motion == "kinematic":
-                lines.append(f"{where}: {body.index.size} samples, centre {_fmt(r.position)}")
+                lines.append(f"{where}: {self._seen(body)}, centre {_fmt(r.position)}")
                 continue
             unit = "kg/m" if self.dim == 2 else "kg"
             volume_unit = "m^2" if self.dim == 2 else "m^3"
@@ -577,10 +635,14 @@ class Bodies:
                 f"density {r.mass / body.volume if body.volume else float('nan'):.6g} kg/m^3, "
                 f"inertia {_fmt(inertia)}, centre of mass "
                 f"{_fmt((r.position + r.rotation @ body.mass_offset)[:self.dim])}, "
-                f"{body.index.size} samples"
+                f"{self._seen(body)}"
                 + (f", hinged at {_fmt(r.position[:self.dim])}" if body.mass_offset.any()
                    else ""))
         return lines
+
+    @staticmethod
+    def _seen(body: Body) -> str:
+        return "a volume map" if body.mapped else f"{body.index.size} samples"
 
     def state(self) -> list[dict]:
         """The bodies' state for a checkpoint (JSON-encodable)."""

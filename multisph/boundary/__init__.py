@@ -77,12 +77,19 @@ def wall_flags(spec: dict, normal: np.ndarray, default: str = "free_slip") -> np
     return no_slip[2 * axis + side]
 
 
+def _no_samples(dim: int) -> tuple:
+    """An entry given by a volume map (multisph.boundary.maps) has no boundary particles."""
+    return np.zeros((0, dim)), np.zeros((0, dim)), np.zeros(0)
+
+
 def sample_boundaries(specs: list[dict], spacing: float, periodic, dim: int,
                       extra=(), extra_wall: str = "free_slip") -> BoundarySamples:
     """Sample every boundary entry of a scene at the fluid's particle spacing; ``extra``:
     further (points, normals, depths) samples with Akinci volumes (emitter walls), whose wall
     condition is ``extra_wall``."""
-    parts = [sample_boundary(spec, spacing, periodic) for spec in specs] + list(extra)
+    parts = [sample_boundary(spec, spacing, periodic)
+             if spec.get("representation") != "volume_map" else _no_samples(dim)
+             for spec in specs] + list(extra)
     if not parts:
         empty = np.zeros((0, dim))
         none = np.zeros(0, dtype=bool)

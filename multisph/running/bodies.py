@@ -2,7 +2,8 @@
 
     <out>/bodies.csv                  one row per body and frame: pose, velocities, forces
     <out>/bodies/boundary.pvd         ParaView time series of the boundary particles
-    <out>/bodies/boundary_00000.vtp   the boundary particles of each frame (static and moving)
+    <out>/bodies/boundary_00000.vtp   the boundary particles of each frame (static and moving;
+                                      the surface points of volume-map entries, volume 0)
 
 Written only by scenes with kinematic or dynamic bodies; a resumed run keeps the rows and
 files of the frames before the checkpoint's, like the fluid's frames and log.
@@ -52,7 +53,7 @@ class BodyOutput:
         if not self.enabled:
             return
         sim = self.sim
-        b = sim.boundary
+        b = sim.boundary_for_output()
         name = f"boundary_{index:05d}.vtp"
         write_vtp(self.dir / name, b.position, {"velocity": b.velocity, "entry": b.entry,
                                                 "volume": b.volume})

@@ -166,6 +166,8 @@ class Cleary1999Heat(HeatModel):
         self.sources = heat["sources"]
         self.specific_heat = np.array([m["specific_heat"] or 0.0 for m in settings["materials"]])
         self._walls = None
+        self._walls_of = None  # the boundary entries the walls were made for
+        self._areas: dict[int, float] = {}  # the flux walls' areas
 
     @classmethod
     def check_complete(cls, scene: dict) -> list:
@@ -210,9 +212,11 @@ class Cleary1999Heat(HeatModel):
 
     # ---------------------------------------------------------------- per step
     def _wall_data(self, sim: Simulation):
-        """Per boundary particle: held flag and temperature; the flux walls' slots."""
-        if self._walls is None:
+        """Per boundary particle: held flag and temperature; the flux walls' slots (again
+        after each neighbour search where volume maps add virtual particles)."""
+        if self._walls is None or self._walls_of is not sim.boundary.entry:
             b = sim.boundary
+            self._walls_of = b.entry
             specs = self.settings["boundaries"]
             held = np.zeros(b.count, dtype=np.bool_)
             temperature = np.zeros(b.count, dtype=np.float64)
@@ -225,7 +229,9 @@ class Cleary1999Heat(HeatModel):
                     temperature[mine] = spec["temperature"]
                 elif spec["thermal"] == "flux" and mine.any():
                     slot[mine] = len(slots)
-                    area = wall_areas(spec, sim.periodic, sim.dim)
+                    if e not in self._areas:
+                        self._areas[e] = wall_areas(spec, sim.periodic, sim.dim)
+                    area = self._areas[e]
                     slots.append((e, spec["heat_flux"] * area))
             self._walls = held, temperature, slot, slots
         return self._walls

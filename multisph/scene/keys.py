@@ -144,6 +144,7 @@ EMITTER_KEYS = {
     "walls": ("bool", False, None),
 }
 BODY_MOTIONS = ("static", "kinematic", "dynamic")
+BOUNDARY_REPRESENTATIONS = ("particles", "volume_map")
 # the degrees of freedom a body may have locked (translations and rotations about the axes)
 BODY_DOFS = ("x", "y", "z", "rx", "ry", "rz")
 BOUNDARY_COMMON = {
@@ -175,6 +176,9 @@ BOUNDARY_COMMON = {
     # contacts between bodies and with walls (multisph.bodies.contacts)
     "restitution": ("float", 0.2, (0.0, 1.0)),
     "friction": ("float", 0.4, (0.0, 10.0)),
+    # boundary particles, or a volume map (multisph.boundary.maps); default
+    # [boundary_handling] representation
+    "representation": ("choice", None, BOUNDARY_REPRESENTATIONS),
 }
 _FIXED_SECTIONS = ("name", "simulation", "time", "pressure", "viscosity", "shifting",
                    "boundary_handling", "multiphase", "surface_tension", "interfacial_tension",

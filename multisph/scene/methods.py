@@ -140,6 +140,11 @@ SECTIONS: dict[str, MethodSection] = {
         # solve), weak (the body takes the solve's force afterwards), auto: strong where the
         # solver iterates by Jacobi, weak otherwise (WCSPH, conjugate gradients)
         "body_coupling": ("choice", "auto", ("auto", "strong", "weak")),
+        # the entries' default representation: boundary particles or volume maps
+        # (multisph.boundary.maps), and the maps' grid spacing h / map_cells (0: 8 in 2D, 4 in
+        # 3D)
+        "representation": ("choice", "particles", ("particles", "volume_map")),
+        "map_cells": ("int", 0, (0, 32)),
     }),
     "surface_tension": MethodSection(
         {"method": Selector("multisph.tension:SURFACE_TENSION_MODELS", "none")},

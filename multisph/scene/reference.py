@@ -222,6 +222,14 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "about the fluid they displace when submerged) or `auto`: strong with the Jacobi "
             "solves, weak with wcsph and `linear_solver = \"cg\"`. See "
             "[methods](methods.md#bodies)."),
+        "representation": (
+            "The default of the entries' `representation`: `particles` (boundary samples) or "
+            "`volume_map` (Bender et al. 2019's implicit boundary, "
+            "[methods](methods.md#volume-maps))."),
+        "map_cells": (
+            "Volume maps: grid cells per support radius (the map's spacing is h / map_cells); "
+            "0: 8 in 2D, 4 in 3D. Maps are cached on disk (`$MULTISPH_CACHE`, default "
+            "`~/.cache/multisph`) under a hash of the geometry and the settings."),
     },
     "surface_tension": {
         "method": (
@@ -385,6 +393,13 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "Contacts: the coefficient of restitution e in [0, 1] of this body's impacts (the "
             "damping of the penalty contact, [methods](methods.md#bodies))."),
         "friction": "Contacts: Coulomb's friction coefficient mu.",
+        "representation": (
+            "`particles` (boundary samples at the particle spacing) or `volume_map`: the solid's "
+            "kernel mass and its gradient on a grid in its own frame, from which each fluid "
+            "particle gets one virtual boundary particle per step (Bender et al. 2019; "
+            "[methods](methods.md#volume-maps)); default `[boundary_handling] representation`. "
+            "A volume map needs a solid at least one support radius thick, a closed mesh, no "
+            "periodic axes and `[boundary_handling] pressure = \"akinci2012\"`."),
         "box.wall_faces": (
             "Per face of a box container, e.g. `{ y_min = \"no_slip\", y_max = \"no_slip\" }`: "
             "faces `x_min` ... `z_max` (z in 3D only; none on a periodic axis); unlisted faces "

@@ -484,7 +484,51 @@ def _boundaries(v: _Validator, data: dict, source: str, out: dict, room: _Room) 
                 if spec["max"][k] <= spec["min"][k]:
                     v.fail(where, "max", spec["max"], f"must exceed min {spec['min']}")
         _body(v, where, b, spec, dim, out)
+        _representation(v, where, spec, dim, out)
         out["boundaries"].append(spec)
+
+
+def _representation(v: _Validator, where: str, spec: dict, dim: int, out: dict) -> None:
+    """``representation`` of a [[boundaries]] entry: a volume map (multisph.boundary.maps)
+    needs a solid at least MIN_THICKNESS support radii thick (a map of a thinner one lets
+    particles through), a closed mesh, no periodic axes and Akinci's boundary pressure."""
+    from multisph.boundary.maps import MIN_THICKNESS
+
+    if spec["representation"] is None:
+        spec["representation"] = out["boundary_handling"]["representation"]
+    if spec["representation"] != "volume_map":
+        return
+    sim = out["simulation"]
+    if any(sim["periodic"][:dim]):
+        v.fail(where, "representation", "volume_map", "volume maps are not combined with "
+               "periodic axes ([simulation] periodic); use representation = \"particles\"")
+    if out["boundary_handling"]["pressure"] != "akinci2012":
+        v.fail(where, "representation", "volume_map", "a volume map has no boundary particles "
+               "for [boundary_handling] pressure = "
+               f"{out['boundary_handling']['pressure']!r} to extrapolate the fluid's pressure "
+               "onto; use pressure = \"akinci2012\" or representation = \"particles\"")
+    support = sim["support_factor"] * sim["particle_radius"]
+    least = MIN_THICKNESS * support
+    kind = spec["type"]
+    thickness = None
+    if kind == "box_obstacle":
+        thickness = min(spec["max"][k] - spec["min"][k] for k in range(dim))
+    elif kind == "sphere":
+        thickness = 2.0 * spec["radius"]
+    if thickness is not None and thickness < least:
+        v.fail(where, "representation", "volume_map", f"the solid is {thickness:.4g} m thick, "
+               f"thinner than a volume map represents ({MIN_THICKNESS:g} support radius = "
+               f"{least:.4g} m: a thinner wall lets particles through); make it thicker or use "
+               "representation = \"particles\"")
+    if kind == "mesh":
+        from multisph.boundary.shapes import load_mesh
+
+        mesh = load_mesh(spec["file"], spec["scale"] or (1.0, 1.0, 1.0),
+                         spec["translation"] or (0.0, 0.0, 0.0))
+        if not mesh.is_watertight:
+            v.fail(where, "file", spec["file"], "a volume map needs a closed (watertight) mesh: "
+                   "its inside is the solid; use representation = \"particles\" for an open "
+                   "surface")
 
 
 def _finite(value) -> bool:

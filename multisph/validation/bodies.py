@@ -58,16 +58,17 @@ def added_mass_ratio(sim: Simulation) -> float:
 
 
 def floating_box(relative: float, solver: str = "dfsph", coupling: str = "auto",
-                 box=FLOAT_BOX, radius: float = 0.005) -> Simulation:
+                 box=FLOAT_BOX, radius: float = 0.005,
+                 representation: str = "particles") -> Simulation:
     """Water 0.2 m deep in a tank 0.6 m wide, a box of ``relative`` times its density placed
-    at its draft in the middle."""
+    at its draft in the middle; tank and box as boundary particles or volume maps."""
     width, depth = 0.6, 0.2
     b, h = box
     return Simulation(Scene.from_dict({
         "name": "floating_box",
         "simulation": {"dimension": 2, "particle_radius": radius},
         "pressure": {"solver": solver},
-        "boundary_handling": {"body_coupling": coupling},
+        "boundary_handling": {"body_coupling": coupling, "representation": representation},
         "materials": [{"name": "water", "density": WATER}],
         "fluid_blocks": [{"material": "water", "min": [0, 0], "max": [width, depth]}],
         "boundaries": [
@@ -137,13 +138,16 @@ def tilt(sim: Simulation) -> float:
     return float(2.0 * np.arctan2(q[3], q[0]))
 
 
-def held_disc(across: int, spacing: float = 0.01, motion: str = "kinematic") -> Simulation:
+def held_disc(across: int, spacing: float = 0.01, motion: str = "kinematic",
+              representation: str = "particles") -> Simulation:
     """A disc of ``across`` spacings held still (a kinematic body at rest) in the middle of
-    water 0.5 m deep in a tank 0.6 m wide, DFSPH with XSPH 0.05."""
+    water 0.5 m deep in a tank 0.6 m wide, DFSPH with XSPH 0.05; tank and disc as boundary
+    particles or volume maps."""
     radius = across * spacing / 2
     return Simulation(Scene.from_dict({
         "name": "held_disc",
         "simulation": {"dimension": 2, "particle_radius": spacing / 2},
+        "boundary_handling": {"representation": representation},
         "viscosity": {"method": "xsph", "xsph_factor": 0.05},
         "materials": [{"name": "water", "density": WATER}],
         "fluid_blocks": [{"material": "water", "min": [0, 0], "max": [0.6, 0.5]}],
