@@ -51,6 +51,7 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
     sim.step()  # the first step includes compilation; it is not counted
     for key in sim.timings:
         sim.timings[key] = 0.0
+    sim.volume_maps.query_seconds, sim.volume_maps.queries = 0.0, 0
     steps, pressure_it, divergence_it, particle_steps = 0, 0, 0, 0
     density_errors = []
     sampling = 0.0
@@ -92,6 +93,9 @@ def run_multisph(scene_path: Path, stop_at: float, max_steps: int | None) -> dic
                    | (sim.state.position > np.array(b["max"])), axis=1).sum()
             for b in sim.scene.settings["boundaries"] if b["type"] == "box")),
         "max_speed": float(np.max(np.linalg.norm(sim.state.velocity, axis=1))),
+        # volume maps (multisph.boundary.maps): their query's time and virtual particles
+        **({"map_query_ms": 1e3 * sim.volume_maps.query_seconds / steps,
+            "virtual_per_step": sim.volume_maps.queries / steps} if sim.volume_maps else {}),
     }
 
 

@@ -75,12 +75,12 @@ from multisph.kernels import (
     kernel_value_normalised,
 )
 
-MAP_VERSION = 1  # the cache's format and quadrature; a change invalidates the cached maps
+MAP_VERSION = 5  # the cache's format and quadrature; a change invalidates the cached maps
 MIN_THICKNESS = 1.0  # the thinnest solid a map represents, in support radii
-# fields per node: R, phi, G (3), grad phi (3), Psi, grad Psi (3); in map_sample's output the
-# first become Psi and grad Psi
-PSI, PHI, GRADIENT, NORMAL, TOTAL, TOTAL_GRADIENT = 0, 1, 2, 5, 8, 9
-FIELDS = 12
+# fields per node: R, phi, G (3), grad phi (3), V_B's residual; in map_sample's output the
+# residuals become Psi, grad Psi and V_B
+PSI, PHI, GRADIENT, NORMAL, VOLUME = 0, 1, 2, 5, 8
+FIELDS = 9
 KINK = 0.3  # grad phi varies more than this within a stencil: a kink (edge, corner, axis)
 PROFILE_POINTS = 4097  # the half-space profile's table over [-h, h]
 Q_MIN = 1e-3  # the nearest a virtual particle comes to its fluid particle, in support radii
@@ -93,7 +93,10 @@ class MapGrid:
     lower: np.ndarray  # (3,) the first node, in the entry's frame
     spacing: float
     shape: np.ndarray  # (3,) int64 nodes per axis (1 beyond the dimension); last axis fastest
-    fields: np.ndarray  # (nodes, FIELDS)
+    # per node: its row of ``fields`` (the nodes near the surface), or -1 (beyond it in the
+    # fluid: nothing of the solid) or -2 (deep in the solid)
+    index: np.ndarray
+    fields: np.ndarray  # (stored nodes, FIELDS)
     thickness: float  # twice the deepest phi inside the solid (its thinnest measure, bounded)
     seconds: float = 0.0  # the precompute's time (0 when it came from the cache)
     cached: bool = False
@@ -128,6 +131,18 @@ def _solid_distances(points, kind, params, out):
         out[i] = solid_distance(kind, params, points[i])
 
 
+def _node_points(flat: np.ndarray, lower: np.ndarray, shape: np.ndarray, spacing: float,
+                 dim: int) -> np.ndarray:
+    """The positions of lattice nodes by their flat index (last axis fastest)."""
+    out = np.empty((flat.size, dim))
+    rest = flat.astype(np.int64)
+    for k in range(2, -1, -1):
+        if k < dim:
+            out[:, k] = lower[k] + spacing * (rest % shape[k])
+        rest = rest // shape[k]
+    return out
+
+
 def _lattice(lower: np.ndarray, shape: np.ndarray, spacing: float, dim: int) -> np.ndarray:
     axes = [lower[k] + spacing * np.arange(shape[k]) for k in range(dim)]
     mesh = np.meshgrid(*axes, indexing="ij")
@@ -155,7 +170,7 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
     same geometry and settings; a progress bar on stderr while it is computed."""
     h = float(support_radius)
     spacing = h / cells
-    count = directions or (128 if dim == 2 else 400)
+    count = directions or (128 if dim == 2 else 200)
     settings = {"version": MAP_VERSION, "geometry": _geometry_key(spec), "dim": dim, "h": h,
                 "kernel": kernel_kind, "cells": cells, "directions": count,
                 "samples": samples}
@@ -165,7 +180,8 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
         try:
             with np.load(path) as data:
                 return MapGrid(data["lower"], float(data["spacing"]), data["shape"],
-                               data["fields"], float(data["thickness"]), 0.0, True)
+                               data["index"], data["fields"], float(data["thickness"]), 0.0,
+                               True)
         except (OSError, ValueError, KeyError):
             pass  # a damaged cache file is recomputed (and replaced)
     start = _time.perf_counter()
@@ -175,10 +191,33 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
     lower[:dim] = lo[:dim] - pad
     shape = np.ones(3, dtype=np.int64)
     shape[:dim] = np.ceil((hi[:dim] - lo[:dim] + 2.0 * pad) / spacing).astype(np.int64) + 1
-    nodes = _lattice(lower, shape, spacing, dim)
     kind, params, field, f_lower, f_shape = _distance_field(spec, dim, lower, shape, spacing, h)
-    phi = _distances(spec, kind, params, nodes, dim)
-    fields = np.zeros((len(nodes), FIELDS))
+    # phi on the lattice slab by slab (first axis): the nodes within the band |phi| < h + 4
+    # spacings keep fields (a stencil about a point with |phi| < h stays inside it), the
+    # others only their side (index -1: fluid, -2: solid)
+    reach = h + 4.0 * spacing
+    index = np.empty(int(np.prod(shape)), dtype=np.int32)
+    slab = int(np.prod(shape[1:]))
+    kept, kept_phi, deepest = [], [], 0.0
+    for a in range(int(shape[0])):
+        sub_lower = lower.copy()
+        sub_lower[0] += a * spacing
+        sub_shape = shape.copy()
+        sub_shape[0] = 1
+        points = _lattice(sub_lower, sub_shape, spacing, dim)
+        phi = _distances(spec, kind, params, points, dim)
+        deepest = min(deepest, float(phi.min()))
+        near = np.abs(phi) < reach
+        block = np.where(phi >= reach, -1, -2).astype(np.int32)
+        rows = np.flatnonzero(near)
+        block[rows] = sum(len(r) for r in kept) + np.arange(rows.size, dtype=np.int32)
+        index[a * slab:(a + 1) * slab] = block
+        kept.append(a * slab + rows)
+        kept_phi.append(phi[rows])
+    stored = np.concatenate(kept)
+    phi = np.concatenate(kept_phi)
+    nodes = _node_points(stored, lower, shape, spacing, dim)
+    fields = np.zeros((stored.size, FIELDS))
     fields[:, PHI] = phi
     step = 1e-5 * h  # grad phi by central differences (averages at the medial axis)
     for k in range(dim):
@@ -210,25 +249,31 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
             bar.update(points.shape[0])
     fields[band, PSI] = psi
     fields[band, GRADIENT:GRADIENT + dim] = gradient
-    # the whole fields, for stencils across a kink of phi
-    profile = half_space_profile(h, kernel_kind, dim)
-    value, slope = np.empty(len(nodes)), np.empty(len(nodes))
-    _profile_values(profile, h, phi, value, slope)
-    fields[:, TOTAL] = value + fields[:, PSI]
-    fields[:, TOTAL_GRADIENT:TOTAL_GRADIENT + dim] = (
-        slope[:, None] * fields[:, NORMAL:NORMAL + dim] + fields[:, GRADIENT:GRADIENT + dim])
-    thickness = 2.0 * float(max(-phi.min(), 0.0))
-    grid = MapGrid(lower, spacing, shape, fields, thickness, _time.perf_counter() - start)
+    fields[band, VOLUME] = volume  # V_B's residual from the half-space's (cap_volume)
+    thickness = 2.0 * max(-deepest, 0.0)
+    grid = MapGrid(lower, spacing, shape, index, fields, thickness,
+                   _time.perf_counter() - start)
     if cache:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             partial = path.with_suffix(f".{os.getpid()}.tmp.npz")
-            np.savez(partial, lower=lower, spacing=spacing, shape=shape, fields=fields,
-                     thickness=thickness)
+            np.savez(partial, lower=lower, spacing=spacing, shape=shape, index=index,
+                     fields=fields, thickness=thickness)
             os.replace(partial, path)  # whole or not at all, for runs side by side
         except OSError:
             pass  # a read-only cache: the map is recomputed next time
     return grid
+
+
+@nb.njit(cache=True)
+def cap_volume(d, h, dim):
+    """The volume of the half-space beyond a plane at distance d in the support: the spherical
+    cap pi (h - d)^2 (2 h + d) / 3 (3D), the circular segment h^2 (acos q - q sqrt(1 - q^2)),
+    q = d / h (2D); 0 for d >= h, the whole support for d <= -h."""
+    q = min(max(d / h, -1.0), 1.0)
+    if dim == 3:
+        return math.pi * h ** 3 * (1.0 - q) ** 2 * (2.0 + q) / 3.0
+    return h * h * (math.acos(q) - q * math.sqrt(1.0 - q * q))
 
 
 def _distance_field(spec, dim, lower, shape, spacing, h):
@@ -382,10 +427,12 @@ def _cubic_weights(t, out):
 
 
 @nb.njit(cache=True)
-def map_sample(fields, first, lower, spacing, shape, profile, h, y, dim, out):
-    """Psi, phi, grad Psi and grad phi (``out[PSI]``, ``out[PHI]``, ``out[GRADIENT:]``,
-    ``out[NORMAL:]``) at the point y of the map's frame (module docstring); False where the
-    stencil leaves the grid (the point is beyond the map: nothing of the solid)."""
+def map_sample(index, index_first, fields, row_first, lower, spacing, shape, profile, h, y,
+               dim, out):
+    """Psi, phi, grad Psi, grad phi and V_B (``out[PSI]``, ``out[PHI]``, ``out[GRADIENT:]``,
+    ``out[NORMAL:]``, ``out[VOLUME]``) at the point y of the map's frame (module docstring);
+    False where the point is beyond the map or the band in the fluid (nothing of the solid).
+    Deep in the solid: Psi = 1, V_B the support's, no gradient."""
     base = np.zeros(3, dtype=np.int64)
     weights = np.ones((3, 4))
     for k in range(dim):
@@ -399,26 +446,49 @@ def map_sample(fields, first, lower, spacing, shape, profile, h, y, dim, out):
         out[f] = 0.0
     low = np.full(3, np.inf)
     high = np.full(3, -np.inf)
+    total = np.zeros(4)  # Psi and grad Psi themselves (the nodes' R + F(phi), G + F' grad phi)
+    cap = 0.0  # the nodes' half-space volumes, for V_B across a kink
     n2 = 4 if dim > 2 else 1
+    deep = False
     for a in range(4):
         for b in range(4):
             for c in range(n2):
                 w = weights[0, a] * weights[1, b] * (weights[2, c] if dim > 2 else 1.0)
                 flat = ((base[0] + a) * shape[1] + base[1] + b) * shape[2] + base[2] + c
-                row = first + flat
+                row = index[index_first + flat]
+                if row == -1:
+                    return False
+                if row < 0:
+                    deep = True
+                    continue
+                row += row_first
                 for f in range(FIELDS):
                     out[f] += w * fields[row, f]
+                value, slope = profile_value(profile, h, fields[row, PHI], 0)
+                total[0] += w * (fields[row, PSI] + value)
+                cap += w * cap_volume(fields[row, PHI], h, dim)
                 for k in range(3):
+                    total[1 + k] += w * (fields[row, GRADIENT + k]
+                                         + slope * fields[row, NORMAL + k])
                     low[k] = min(low[k], fields[row, NORMAL + k])
                     high[k] = max(high[k], fields[row, NORMAL + k])
+    if deep:
+        for f in range(FIELDS):
+            out[f] = 0.0
+        out[PSI] = 1.0
+        out[PHI] = -h
+        out[VOLUME] = math.pi * h * h if dim == 2 else 4.0 / 3.0 * math.pi * h ** 3
+        return True
     kink = False
     for k in range(3):
         kink = kink or high[k] - low[k] > KINK
     if kink:  # the whole fields' interpolation: the residuals jump across the kink
-        out[PSI] = out[TOTAL]
+        out[PSI] = total[0]
         for k in range(3):
-            out[GRADIENT + k] = out[TOTAL_GRADIENT + k]
+            out[GRADIENT + k] = total[1 + k]
+        out[VOLUME] += cap
     else:
+        out[VOLUME] += cap_volume(out[PHI], h, dim)
         value, slope = profile_value(profile, h, out[PHI], 0)
         out[PSI] += value
         for k in range(3):
@@ -451,14 +521,14 @@ def virtual_distance(ratio, h, sigma, kernel_kind):
 
 
 @nb.njit(cache=True, parallel=True)
-def virtual_particles(position, fields, first, lowers, spacings, shapes, profile, rotations,
-                      centres, origins, h, kernel_kind, found, v_position, v_volume, v_gradient,
-                      v_normal, v_depth, v_psi):
+def virtual_particles(position, index, index_first, fields, row_first, lowers, spacings, shapes,
+                      profile, rotations, centres, origins, h, kernel_kind, found, v_position, v_volume, v_gradient,
+                      v_normal, v_depth, v_psi, v_solid):
     """For every fluid particle i and map m: whether it has a virtual boundary particle
     (``found[i, m]``) and its position, volume, kernel gradient grad W_ib = grad Psi / V,
-    normal, depth and Psi (module docstring). Map m's frame: y = R_m^T (x - c_m) + o_m."""
+    normal, depth, Psi and V_B (module docstring). Map m's frame: y = R_m^T (x - c_m) + o_m."""
     n, dim = position.shape
-    maps = first.shape[0]
+    maps = index_first.shape[0]
     sigma = kernel_normalisation(h, kernel_kind, dim)
     for i in nb.prange(n):
         x = np.zeros(3)
@@ -474,8 +544,8 @@ def virtual_particles(position, fields, first, lowers, spacings, shapes, profile
                 for c in range(3):
                     acc += rotations[m, c, k] * (x[c] - centres[m, c])
                 y[k] = acc + origins[m, k]
-            if not map_sample(fields, first[m], lowers[m], spacings[m], shapes[m], profile, h,
-                              y, dim, values):
+            if not map_sample(index, index_first[m], fields, row_first[m], lowers[m],
+                              spacings[m], shapes[m], profile, h, y, dim, values):
                 continue
             psi = values[PSI]
             if psi <= 1e-9:
@@ -503,6 +573,7 @@ def virtual_particles(position, fields, first, lowers, spacings, shapes, profile
             found[i, m] = True
             v_volume[i, m] = volume
             v_psi[i, m] = psi
+            v_solid[i, m] = values[VOLUME]
             v_depth[i, m] = max(r - values[PHI], 0.0)
             for k in range(dim):
                 v_position[i, m, k] = x[k] + r * g[k]
@@ -548,7 +619,7 @@ class VolumeMaps:
         self.dim = sim.dim
         self.support_radius = float(sim.support_radius)
         self.kernel_kind = sim.kernel_kind
-        cells = s["boundary_handling"]["map_cells"] or (8 if sim.dim == 2 else 4)
+        cells = s["boundary_handling"]["map_cells"] or (8 if sim.dim == 2 else 3)
         self.cells = cells
         self.entries: list[int] = []
         self.specs: list[dict] = []
@@ -562,9 +633,13 @@ class VolumeMaps:
             self.specs.append(spec)
             self.grids.append(grid)
         m = len(self.grids)
-        self.first = np.zeros(m, dtype=np.int64)
+        self.index_first = np.zeros(m, dtype=np.int64)
+        self.row_first = np.zeros(m, dtype=np.int64)
         if m:
-            self.first[1:] = np.cumsum([g.nodes for g in self.grids])[:-1]
+            self.index_first[1:] = np.cumsum([g.index.size for g in self.grids])[:-1]
+            self.row_first[1:] = np.cumsum([g.nodes for g in self.grids])[:-1]
+        self.index = (np.ascontiguousarray(np.concatenate([g.index for g in self.grids]))
+                      if m else np.zeros(0, dtype=np.int32))
         self.fields = (np.ascontiguousarray(np.concatenate([g.fields for g in self.grids]))
                        if m else np.zeros((0, FIELDS)))
         self.lowers = np.array([g.lower for g in self.grids]).reshape(m, 3)
@@ -576,7 +651,13 @@ class VolumeMaps:
                                sim.particle_diameter, sim.particle_volume)], axis=1))
         self.virtual_count = 0
         self.virtual_entry = np.zeros(0, dtype=np.int32)
+        self.particle_volume = float(sim.particle_volume)
+        # per fluid particle: the boundary neighbours its maps stand for beyond their one
+        # virtual particle each (empty without maps; see extend)
+        self.extra_count = np.zeros(0, dtype=sim.dtype)
         self._surface: list | None = None  # the entries' surface points (output)
+        self.query_seconds = 0.0  # the time of extend so far, and the virtual particles made
+        self.queries = 0
 
     def __bool__(self) -> bool:
         return bool(self.grids)
@@ -587,8 +668,9 @@ class VolumeMaps:
         for number, grid in zip(self.entries, self.grids, strict=True):
             made = "from the cache" if grid.cached else f"computed in {grid.seconds:.3g} s"
             shape = " x ".join(str(int(n)) for n in grid.shape[:self.dim])
-            lines.append(f"[[boundaries]] #{number + 1}: volume map of {shape} nodes "
-                         f"(spacing h / {self.cells}), {made}")
+            lines.append(f"[[boundaries]] #{number + 1}: volume map on {shape} nodes "
+                         f"(spacing h / {self.cells}), {grid.nodes} near the surface, "
+                         f"{grid.fields.nbytes / 2**20:.3g} MiB, {made}")
         return lines
 
     def surfaces(self, sim, samples):
@@ -641,6 +723,7 @@ class VolumeMaps:
         from multisph.boundary import WallParticles, wall_flags
         from multisph.neighbors.grid import NeighborList
 
+        started = _time.perf_counter()
         position = sim.state.position
         n, dim, m = position.shape[0], self.dim, len(self.grids)
         dtype = position.dtype
@@ -648,11 +731,17 @@ class VolumeMaps:
         found = np.zeros((n, m), dtype=np.bool_)
         v_position = np.zeros((n, m, dim))
         v_volume, v_depth, v_psi = np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m))
+        v_solid = np.zeros((n, m))
         v_gradient, v_normal = np.zeros((n, m, dim)), np.zeros((n, m, dim))
-        virtual_particles(position.astype(np.float64), self.fields, self.first, self.lowers,
+        virtual_particles(position.astype(np.float64), self.index, self.index_first,
+                          self.fields, self.row_first, self.lowers,
                           self.spacings, self.shapes, self.profile, rotations, centres,
                           origins, self.support_radius, self.kernel_kind, found, v_position,
-                          v_volume, v_gradient, v_normal, v_depth, v_psi)
+                          v_volume, v_gradient, v_normal, v_depth, v_psi, v_solid)
+        # the boundary particles a wall of samples would have in each support: V_B / V, of
+        # which the virtual particle counts one (DFSPH's neighbour count)
+        self.extra_count = np.sum(np.where(found, v_solid / self.particle_volume - 1.0, 0.0),
+                                  axis=1).astype(dtype)
         rows, maps = np.nonzero(found)  # particle-major: each particle's virtual ones in a row
         count = rows.size
         self.virtual_count = count
@@ -703,4 +792,6 @@ class VolumeMaps:
         kernel_sum = pairs.kernel_sum
         if kernel_sum is not None:
             kernel_sum = kernel_sum + v_psi.sum(axis=1).astype(kernel_sum.dtype)
+        self.query_seconds += _time.perf_counter() - started
+        self.queries += count
         return boundary, NeighborList(start, end, index, gradient, kernel_sum)

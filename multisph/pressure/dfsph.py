@@ -164,7 +164,7 @@ class DFSPH(PressureSolver):
             error = dfsph_jacobi_update(
                 s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs,
                 sim.boundary.velocity, dt, use_density, self.clamp_negative, min_neighbors,
-                self.relaxation, k,
+                self.relaxation, k, sim.volume_maps.extra_count,
             )
             passes.accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, k, dt)

@@ -76,7 +76,7 @@ def _factor_from_sums(scale_i, weight_i, g0, g1, g2, h0, h1, h2, b0, b1, b2, squ
 def dfsph_jacobi_update(
     velocity, density, weight, rest, factor, f_start, f_end, f_index, f_grad, b_volume,
     b_start, b_end, b_index, b_grad, b_velocity, dt, use_density, clamp_negative, min_neighbors,
-    relaxation, p_over_rho2,
+    relaxation, p_over_rho2, b_extra_count,
 ):
     """One DFSPH source evaluation; returns the mean relative error.
 
@@ -84,7 +84,9 @@ def dfsph_jacobi_update(
     density predicted after the step minus the rest density (Bender & Koschier 2017,
     eq. 12-13).
     Divergence-free solver: s_i = dt D rho_i / Dt (their eq. 9), set to zero for particles with
-    fewer than ``min_neighbors`` neighbours, as SPlisHSPlasH does. Compression-only sources are
+    fewer than ``min_neighbors`` neighbours, as SPlisHSPlasH does (``b_extra_count``, empty or
+    one per particle: the boundary neighbours a volume map's virtual particle stands for beyond
+    itself, multisph.boundary.maps). Compression-only sources are
     clamped at zero at a free surface. ``p_over_rho2`` receives this iteration's
     k_i = p_i / rho_i^2 = omega s_i alpha_i / dt^2, with the relaxation omega of a relaxed
     Jacobi iteration (Ihmsen et al. 2014, IISPH, eq. 14).
@@ -100,7 +102,10 @@ def dfsph_jacobi_update(
             source = density[i] + dt * change - rest[i]
         else:
             source = dt * change
-            if f_end[i] - f_start[i] + b_end[i] - b_start[i] < min_neighbors:
+            count = f_end[i] - f_start[i] + b_end[i] - b_start[i]
+            if b_extra_count.shape[0] > 0:
+                count += b_extra_count[i]
+            if count < min_neighbors:
                 source = 0.0
         if clamp_negative and source < 0.0:
             source = 0.0

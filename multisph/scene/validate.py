@@ -515,7 +515,7 @@ def _representation(v: _Validator, where: str, spec: dict, dim: int, out: dict) 
         thickness = min(spec["max"][k] - spec["min"][k] for k in range(dim))
     elif kind == "sphere":
         thickness = 2.0 * spec["radius"]
-    if thickness is not None and thickness < least:
+    if thickness is not None and thickness < least * (1.0 - 1e-9):
         v.fail(where, "representation", "volume_map", f"the solid is {thickness:.4g} m thick, "
                f"thinner than a volume map represents ({MIN_THICKNESS:g} support radius = "
                f"{least:.4g} m: a thinner wall lets particles through); make it thicker or use "

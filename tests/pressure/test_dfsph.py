@@ -65,7 +65,8 @@ def _jacobi_iterations(sim, dt):
     k = np.empty(s.count)
     for iteration in range(2000):
         error = dfsph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
-                                    *pairs, sim.boundary.velocity, dt, False, False, 7, 0.5, k)
+                                    *pairs, sim.boundary.velocity, dt, False, False, 7, 0.5, k,
+                                    sim.volume_maps.extra_count)
         if error <= sim.solver.max_divergence_error:
             return iteration
         add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
