@@ -522,8 +522,8 @@ def virtual_distance(ratio, h, sigma, kernel_kind):
 
 @nb.njit(cache=True, parallel=True)
 def virtual_particles(position, index, index_first, fields, row_first, lowers, spacings, shapes,
-                      profile, rotations, centres, origins, h, kernel_kind, found, v_position, v_volume, v_gradient,
-                      v_normal, v_depth, v_psi, v_solid):
+                      profile, rotations, centres, origins, h, kernel_kind, found, v_position,
+                      v_volume, v_gradient, v_normal, v_depth, v_psi, v_solid):
     """For every fluid particle i and map m: whether it has a virtual boundary particle
     (``found[i, m]``) and its position, volume, kernel gradient grad W_ib = grad Psi / V,
     normal, depth, Psi and V_B (module docstring). Map m's frame: y = R_m^T (x - c_m) + o_m."""
