@@ -29,7 +29,8 @@ g = grad Psi (towards the solid) at the distance r, with the volume V, for which
     V W(r) = Psi(x_i)   and   V |W'(r)| = |grad Psi(x_i)|,
 
 i.e. W(r) / |W'(r)| = Psi / |grad Psi| (W / |W'| falls monotonically from infinity at r = 0 to
-0 at r = h, so r is unique; found by bisection), V = Psi / W(r). Then the particle's pair with
+0 at r = h, so r is unique; from a table), V = Psi / W(r), and the pair's kernel gradient is
+stored as grad Psi / V exactly. Then the particle's pair with
 it gives exactly the map's density term rho0_i Psi (Bender et al. 2019, eq. 9) and the map's
 gradient sum_b V_b grad W_ib = grad Psi (their eq. 10) in every pass over boundary pairs, the
 pressure force, the density change with the wall's velocity (v_b = v + omega x (x_b - c) of a
@@ -70,19 +71,20 @@ from multisph.boundary.volume_map import (
     solid_params,
 )
 from multisph.kernels import (
-    kernel_gradient_factor_normalised,
     kernel_normalisation,
     kernel_value_normalised,
 )
 
-MAP_VERSION = 5  # the cache's format and quadrature; a change invalidates the cached maps
+MAP_VERSION = 6  # the cache's format and quadrature; a change invalidates the cached maps
 MIN_THICKNESS = 1.0  # the thinnest solid a map represents, in support radii
-# fields per node: R, phi, G (3), grad phi (3), V_B's residual; in map_sample's output the
-# residuals become Psi, grad Psi and V_B
-PSI, PHI, GRADIENT, NORMAL, VOLUME = 0, 1, 2, 5, 8
-FIELDS = 9
+# fields per node: R, phi, G (3), grad phi (3), V_B's residual, and whether the cell with this
+# node as its lower corner is flat (its whole stencil on one plane: no residuals, one normal);
+# in map_sample's output the residuals become Psi, grad Psi and V_B
+PSI, PHI, GRADIENT, NORMAL, VOLUME, FLAT = 0, 1, 2, 5, 8, 9
+FIELDS = 10
 KINK = 0.3  # grad phi varies more than this within a stencil: a kink (edge, corner, axis)
 PROFILE_POINTS = 4097  # the half-space profile's table over [-h, h]
+WORK = 9 + FIELDS + 24  # the scratch of virtual_particles per particle
 Q_MIN = 1e-3  # the nearest a virtual particle comes to its fluid particle, in support radii
 
 
@@ -250,6 +252,7 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
     fields[band, PSI] = psi
     fields[band, GRADIENT:GRADIENT + dim] = gradient
     fields[band, VOLUME] = volume  # V_B's residual from the half-space's (cap_volume)
+    _mark_flat_cells(index, stored, shape, dim, fields)
     thickness = 2.0 * max(-deepest, 0.0)
     grid = MapGrid(lower, spacing, shape, index, fields, thickness,
                    _time.perf_counter() - start)
@@ -426,67 +429,164 @@ def _cubic_weights(t, out):
     out[3] = 0.5 * (t3 - t2)
 
 
+@nb.njit(cache=True, parallel=True)
+def _mark_flat_cells(index, stored, shape, dim, fields):
+    """fields[:, FLAT] = 1 where the cell with the node as its lower corner has its whole
+    stencil (nodes -1 .. 2 per axis) stored, without residuals (1e-12) and with one normal
+    (1e-9): a flat wall, where phi and its gradient are linear and the multilinear
+    interpolation of the cell's corners is exact."""
+    for r in nb.prange(stored.shape[0]):
+        flat = stored[r]
+        c = flat % shape[2]
+        b = (flat // shape[2]) % shape[1]
+        a = flat // (shape[2] * shape[1])
+        ok = True
+        reach_z = (-1, 3) if dim > 2 else (0, 1)
+        for da in range(-1, 3):
+            for db in range(-1, 3):
+                for dc in range(reach_z[0], reach_z[1]):
+                    aa, bb, cc = a + da, b + db, c + dc
+                    if not (0 <= aa < shape[0] and 0 <= bb < shape[1] and 0 <= cc < shape[2]):
+                        ok = False
+                        break
+                    row = index[(aa * shape[1] + bb) * shape[2] + cc]
+                    if row < 0:
+                        ok = False
+                        break
+                    if abs(fields[row, PSI]) > 1e-12 or abs(fields[row, VOLUME]) > 1e-18:
+                        ok = False
+                        break
+                    for k in range(3):
+                        if (abs(fields[row, GRADIENT + k]) > 1e-9
+                                or abs(fields[row, NORMAL + k] - fields[r, NORMAL + k]) > 1e-9):
+                            ok = False
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if not ok:
+                break
+        fields[r, FLAT] = 1.0 if ok else 0.0
+
+
+@nb.njit(cache=True)
+def _node_row(index, index_first, shape, a, b, c):
+    return index[index_first + (a * shape[1] + b) * shape[2] + c]
+
+
 @nb.njit(cache=True)
 def map_sample(index, index_first, fields, row_first, lower, spacing, shape, profile, h, y,
-               dim, out):
+               dim, out, work):
     """Psi, phi, grad Psi, grad phi and V_B (``out[PSI]``, ``out[PHI]``, ``out[GRADIENT:]``,
     ``out[NORMAL:]``, ``out[VOLUME]``) at the point y of the map's frame (module docstring);
-    False where the point is beyond the map or the band in the fluid (nothing of the solid).
-    Deep in the solid: Psi = 1, V_B the support's, no gradient."""
-    base = np.zeros(3, dtype=np.int64)
-    weights = np.ones((3, 4))
+    False where the point is beyond the map or more than h + 2 spacings from the solid (its
+    Psi is 0 there). Deep in the solid: Psi = 1, V_B the support's, no gradient. ``work``: 24
+    floats of scratch (no allocation per call)."""
+    weights = work[:12]  # (axis, node) of the stencil
+    low, high = work[12:15], work[15:18]
+    c0, c1, c2 = 0, 0, 0
     for k in range(dim):
         u = (y[k] - lower[k]) / spacing
         cell = int(math.floor(u))
         if cell < 1 or cell > shape[k] - 3:
             return False
-        base[k] = cell - 1
-        _cubic_weights(u - cell, weights[k])
-    for f in range(FIELDS):
-        out[f] = 0.0
-    low = np.full(3, np.inf)
-    high = np.full(3, -np.inf)
-    total = np.zeros(4)  # Psi and grad Psi themselves (the nodes' R + F(phi), G + F' grad phi)
-    cap = 0.0  # the nodes' half-space volumes, for V_B across a kink
-    n2 = 4 if dim > 2 else 1
+        if k == 0:
+            c0 = cell
+        elif k == 1:
+            c1 = cell
+        else:
+            c2 = cell
+        t = u - cell
+        work[18 + k] = t
+        _cubic_weights(t, weights[4 * k:4 * k + 4])
+    # the cell's corners first: beyond the band (-1) or farther than h + 2 spacings by their
+    # multilinear phi, the solid is out of reach
+    near = 0.0
+    n2 = 2 if dim > 2 else 1
+    for k in range(3):
+        out[NORMAL + k] = 0.0
     deep = False
-    for a in range(4):
-        for b in range(4):
+    for a in range(2):
+        for b in range(2):
             for c in range(n2):
-                w = weights[0, a] * weights[1, b] * (weights[2, c] if dim > 2 else 1.0)
-                flat = ((base[0] + a) * shape[1] + base[1] + b) * shape[2] + base[2] + c
-                row = index[index_first + flat]
+                row = _node_row(index, index_first, shape, c0 + a, c1 + b, c2 + c)
                 if row == -1:
                     return False
                 if row < 0:
                     deep = True
                     continue
+                w = ((work[18] if a else 1.0 - work[18]) * (work[19] if b else 1.0 - work[19])
+                     * ((work[20] if c else 1.0 - work[20]) if dim > 2 else 1.0))
+                row += row_first
+                near += w * fields[row, PHI]
+                for k in range(3):
+                    out[NORMAL + k] += w * fields[row, NORMAL + k]
+    if not deep and near > h + 2.0 * spacing:
+        return False
+    corner = _node_row(index, index_first, shape, c0, c1, c2)
+    if not deep and fields[row_first + corner, FLAT] > 0.0:
+        # a flat wall: the cell's multilinear phi and normal are exact, no residuals
+        out[PHI] = near
+        out[VOLUME] = cap_volume(near, h, dim)
+        value, slope = profile_value(profile, h, near, 0)
+        if profile.shape[1] > 2:
+            extra, extra_slope = profile_value(profile, h, near, 2)
+            value += extra
+            slope += extra_slope
+        out[PSI] = value
+        for k in range(3):
+            out[GRADIENT + k] = slope * out[NORMAL + k]
+        out[FLAT] = 1.0
+        return True
+    for f in range(FIELDS):
+        out[f] = 0.0
+    for k in range(3):
+        low[k] = np.inf
+        high[k] = -np.inf
+    n4 = 4 if dim > 2 else 1
+    z0 = c2 - 1 if dim > 2 else 0
+    for a in range(4):
+        for b in range(4):
+            for c in range(n4):
+                row = _node_row(index, index_first, shape, c0 - 1 + a, c1 - 1 + b, z0 + c)
+                if row == -1:
+                    return False
+                if row < 0:  # deep in the solid
+                    for f in range(FIELDS):
+                        out[f] = 0.0
+                    out[PSI] = 1.0
+                    out[PHI] = -h
+                    out[VOLUME] = math.pi * h * h if dim == 2 else 4.0 / 3.0 * math.pi * h ** 3
+                    return True
+                w = weights[a] * weights[4 + b] * (weights[8 + c] if dim > 2 else 1.0)
                 row += row_first
                 for f in range(FIELDS):
                     out[f] += w * fields[row, f]
-                value, slope = profile_value(profile, h, fields[row, PHI], 0)
-                total[0] += w * (fields[row, PSI] + value)
-                cap += w * cap_volume(fields[row, PHI], h, dim)
                 for k in range(3):
-                    total[1 + k] += w * (fields[row, GRADIENT + k]
-                                         + slope * fields[row, NORMAL + k])
                     low[k] = min(low[k], fields[row, NORMAL + k])
                     high[k] = max(high[k], fields[row, NORMAL + k])
-    if deep:
-        for f in range(FIELDS):
-            out[f] = 0.0
-        out[PSI] = 1.0
-        out[PHI] = -h
-        out[VOLUME] = math.pi * h * h if dim == 2 else 4.0 / 3.0 * math.pi * h ** 3
-        return True
     kink = False
     for k in range(3):
         kink = kink or high[k] - low[k] > KINK
-    if kink:  # the whole fields' interpolation: the residuals jump across the kink
-        out[PSI] = total[0]
+    if kink:
+        # the whole fields' interpolation (the nodes' R + F(phi), G + F' grad phi, V_B): the
+        # residuals jump across the kink
+        out[PSI] = 0.0
         for k in range(3):
-            out[GRADIENT + k] = total[1 + k]
-        out[VOLUME] += cap
+            out[GRADIENT + k] = 0.0
+        for a in range(4):
+            for b in range(4):
+                for c in range(n4):
+                    row = row_first + _node_row(index, index_first, shape, c0 - 1 + a,
+                                                c1 - 1 + b, z0 + c)
+                    w = weights[a] * weights[4 + b] * (weights[8 + c] if dim > 2 else 1.0)
+                    phi = fields[row, PHI]
+                    value, slope = profile_value(profile, h, phi, 0)
+                    out[PSI] += w * (fields[row, PSI] + value)
+                    out[VOLUME] += w * cap_volume(phi, h, dim)
+                    for k in range(3):
+                        out[GRADIENT + k] += w * (fields[row, GRADIENT + k]
+                                                  + slope * fields[row, NORMAL + k])
     else:
         out[VOLUME] += cap_volume(out[PHI], h, dim)
         value, slope = profile_value(profile, h, out[PHI], 0)
@@ -501,42 +601,59 @@ def map_sample(index, index_first, fields, row_first, lower, spacing, shape, pro
     return True
 
 
+def distance_table(support_radius: float, kernel_kind: int, dim: int,
+                   points: int = 2048) -> np.ndarray:
+    """W(r) / |W'(r)| at r = Q_MIN h ... h (``points``, falling): the table that
+    :func:`virtual_distance` inverts."""
+    from multisph.kernels import KERNELS, kernel
+
+    h = float(support_radius)
+    name = {v: k for k, v in KERNELS.items()}[kernel_kind]
+    r = np.linspace(Q_MIN * h, h, points)
+    w, factor = kernel(r, h, name, dim)  # factor = W'(r) / r
+    slope = np.maximum(-factor * r, 1e-300)
+    return np.ascontiguousarray(np.where(r < h, w / slope, 0.0))
+
+
 @nb.njit(cache=True)
-def virtual_distance(ratio, h, sigma, kernel_kind):
-    """r in [Q_MIN h, h) with W(r) / |W'(r)| = ratio (module docstring), by bisection."""
-    lo, hi = Q_MIN * h, h
-    w = kernel_value_normalised(lo, h, sigma, kernel_kind)
-    dw = -kernel_gradient_factor_normalised(lo, h, sigma, kernel_kind) * lo
-    if ratio * dw >= w:  # W / |W'| is at most this: the nearest place
-        return lo
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        w = kernel_value_normalised(mid, h, sigma, kernel_kind)
-        dw = -kernel_gradient_factor_normalised(mid, h, sigma, kernel_kind) * mid
-        if w > ratio * dw:
+def virtual_distance(ratio, h, table):
+    """r in [Q_MIN h, h] with W(r) / |W'(r)| = ratio (module docstring), from ``table``
+    (:func:`distance_table`) by bisection and linear interpolation; Q_MIN h where the ratio
+    is beyond the table's largest."""
+    n = table.shape[0]
+    if ratio >= table[0]:
+        return Q_MIN * h
+    lo, hi = 0, n - 1  # table[lo] > ratio >= table[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if table[mid] > ratio:
             lo = mid
         else:
             hi = mid
-    return 0.5 * (lo + hi)
+    t = (table[lo] - ratio) / (table[lo] - table[hi])
+    step = (1.0 - Q_MIN) * h / (n - 1)
+    return Q_MIN * h + (lo + t) * step
 
 
 @nb.njit(cache=True, parallel=True)
 def virtual_particles(position, index, index_first, fields, row_first, lowers, spacings, shapes,
-                      profile, rotations, centres, origins, h, kernel_kind, found, v_position,
-                      v_volume, v_gradient, v_normal, v_depth, v_psi, v_solid):
+                      profile, table, rotations, centres, origins, h, kernel_kind, found,
+                      v_position,
+                      v_volume, v_gradient, v_normal, v_depth, v_psi, v_solid, work):
     """For every fluid particle i and map m: whether it has a virtual boundary particle
     (``found[i, m]``) and its position, volume, kernel gradient grad W_ib = grad Psi / V,
-    normal, depth, Psi and V_B (module docstring). Map m's frame: y = R_m^T (x - c_m) + o_m."""
+    normal, depth, Psi and V_B (module docstring). Map m's frame: y = R_m^T (x - c_m) + o_m.
+    ``work``: (n, WORK) scratch."""
     n, dim = position.shape
     maps = index_first.shape[0]
     sigma = kernel_normalisation(h, kernel_kind, dim)
     for i in nb.prange(n):
-        x = np.zeros(3)
-        y = np.zeros(3)
-        values = np.zeros(FIELDS)
-        g = np.zeros(3)
-        for k in range(dim):
-            x[k] = position[i, k]
+        scratch = work[i]  # no allocation per particle
+        x, y, g = scratch[:3], scratch[3:6], scratch[6:9]
+        values = scratch[9:9 + FIELDS]
+        sample_work = scratch[9 + FIELDS:]
+        for k in range(3):
+            x[k] = position[i, k] if k < dim else 0.0
         for m in range(maps):
             found[i, m] = False
             for k in range(3):
@@ -545,7 +662,8 @@ def virtual_particles(position, index, index_first, fields, row_first, lowers, s
                     acc += rotations[m, c, k] * (x[c] - centres[m, c])
                 y[k] = acc + origins[m, k]
             if not map_sample(index, index_first[m], fields, row_first[m], lowers[m],
-                              spacings[m], shapes[m], profile, h, y, dim, values):
+                              spacings[m], shapes[m], profile, h, y, dim, values,
+                              sample_work):
                 continue
             psi = values[PSI]
             if psi <= 1e-9:
@@ -560,16 +678,16 @@ def virtual_particles(position, index, index_first, fields, row_first, lowers, s
                 length += acc * acc
             length = math.sqrt(length)
             if length > 1e-12 * psi / h:
-                r = virtual_distance(psi / length, h, sigma, kernel_kind)
+                r = virtual_distance(psi / length, h, table)
                 for k in range(3):
                     g[k] /= length
             else:  # no direction (deep in the solid): the density term alone
                 r = Q_MIN * h
+                length = 0.0
                 for k in range(3):
                     g[k] = 1.0 if k == 0 else 0.0
             w = kernel_value_normalised(r, h, sigma, kernel_kind)
             volume = psi / w
-            factor = kernel_gradient_factor_normalised(r, h, sigma, kernel_kind)
             found[i, m] = True
             v_volume[i, m] = volume
             v_psi[i, m] = psi
@@ -578,8 +696,9 @@ def virtual_particles(position, index, index_first, fields, row_first, lowers, s
             for k in range(dim):
                 v_position[i, m, k] = x[k] + r * g[k]
                 v_normal[i, m, k] = -g[k]
-                # grad_i W(x_i - x_b) = W'(r) / r (x_i - x_b) = -W'(r) g ... as factor * r_ib
-                v_gradient[i, m, k] = factor * (-r * g[k])
+                # the pair's grad W_ib = grad Psi / V exactly (the table's r gives it to its
+                # interpolation, the volume makes the density term exact)
+                v_gradient[i, m, k] = length * g[k] / volume
 
 
 @nb.njit(cache=True, parallel=True)
@@ -606,7 +725,8 @@ def merge_pairs(start, end, index, gradient, offsets, v_gradient, first_virtual,
 
 
 __all__ = ["MAP_VERSION", "MIN_THICKNESS", "MapGrid", "build_map", "cache_directory",
-           "map_region", "map_sample", "merge_pairs", "virtual_distance", "virtual_particles"]
+           "distance_table", "map_region", "map_sample", "merge_pairs", "virtual_distance",
+           "virtual_particles"]
 
 
 class VolumeMaps:
@@ -649,6 +769,7 @@ class VolumeMaps:
             half_space_profile(self.support_radius, sim.kernel_kind, sim.dim),
             lattice_correction(self.support_radius, sim.kernel_kind, sim.dim,
                                sim.particle_diameter, sim.particle_volume)], axis=1))
+        self.table = distance_table(self.support_radius, sim.kernel_kind, sim.dim)
         self.virtual_count = 0
         self.virtual_entry = np.zeros(0, dtype=np.int32)
         self.particle_volume = float(sim.particle_volume)
@@ -735,9 +856,11 @@ class VolumeMaps:
         v_gradient, v_normal = np.zeros((n, m, dim)), np.zeros((n, m, dim))
         virtual_particles(position.astype(np.float64), self.index, self.index_first,
                           self.fields, self.row_first, self.lowers,
-                          self.spacings, self.shapes, self.profile, rotations, centres,
+                          self.spacings, self.shapes, self.profile, self.table, rotations,
+                          centres,
                           origins, self.support_radius, self.kernel_kind, found, v_position,
-                          v_volume, v_gradient, v_normal, v_depth, v_psi, v_solid)
+                          v_volume, v_gradient, v_normal, v_depth, v_psi, v_solid,
+                          sim.work_array("map_work", (n, WORK), np.float64))
         # the boundary particles a wall of samples would have in each support: V_B / V, of
         # which the virtual particle counts one (DFSPH's neighbour count)
         self.extra_count = np.sum(np.where(found, v_solid / self.particle_volume - 1.0, 0.0),

@@ -15,7 +15,7 @@ from multisph.validation.case import CASES, Case, CaseResult, Figure, case
 # case modules, in report order; each registers its case on import
 CASE_MODULES = ("hydrostatic", "poiseuille", "taylor_green", "dam_break", "tall_column",
                 "rest", "lock_exchange", "two_layer", "buoyancy", "drops", "couette", "viscous",
-                "diffusion", "phase_change", "mixture", "mixture_df", "bodies", "fuzz",
+                "diffusion", "phase_change", "mixture", "mixture_df", "bodies", "maps", "fuzz",
                 "pairs")
 
 

@@ -6,17 +6,10 @@ import pytest
 
 from multisph import Scene, Simulation
 from multisph.bodies.forces import entry_forces
-from multisph.boundary.maps import (
-    FIELDS,
-    MIN_THICKNESS,
-    PSI,
-    VOLUME,
-    build_map,
-    half_space_profile,
-    map_sample,
-)
+from multisph.boundary.maps import MIN_THICKNESS, PSI, VOLUME, build_map
 from multisph.boundary.volume_map import volume_map_values
 from multisph.scene import SceneError
+from multisph.validation.maps import sample_map as sample
 
 H = 0.04
 
@@ -24,20 +17,6 @@ H = 0.04
 @pytest.fixture(autouse=True)
 def _private_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("MULTISPH_CACHE", str(tmp_path / "cache"))
-
-
-def sample(grid, points, dim, h=H, profile=None):
-    """The map's fields at points (n, dim), NaN rows where it has nothing of the solid."""
-    profile = half_space_profile(h, 0, dim) if profile is None else profile
-    out = np.full((len(points), FIELDS), np.nan)
-    values = np.zeros(FIELDS)
-    for k, p in enumerate(points):
-        y = np.zeros(3)
-        y[:dim] = p
-        if map_sample(grid.index, 0, grid.fields, 0, grid.lower, grid.spacing, grid.shape,
-                      profile, h, y, dim, values):
-            out[k] = values
-    return out
 
 
 @pytest.mark.parametrize("d, fraction", [(0.0, 0.5), (0.25, 0.3164), (0.5, 0.1563),
@@ -69,7 +48,6 @@ def test_a_2d_maps_fields_match_the_ray_integrals_at_corners_and_curves(kind):
     points = rng.uniform(0.1 - 1.2 * H, 0.1 + H, (200, 2))
     _, psi, gradient = volume_map_values(spec, points, H, directions=2048)
     values = sample(grid, points, 2)
-    values[np.isnan(values[:, 0])] = 0.0  # beyond the band: nothing of the solid
     assert np.abs(values[:, PSI] - psi).max() < 2e-3
     error = np.abs(values[:, 2:4] - gradient).max()
     assert error < 0.01 * np.abs(gradient).max()
@@ -101,7 +79,7 @@ def test_each_virtual_particle_gives_the_maps_kernel_mass_and_gradient():
     values = sample(maps.grids[0], s.position, 2, h, profile)
     for i in range(s.count):
         rows = range(bl.start[i], bl.end[i])
-        if np.isnan(values[i, 0]) or values[i, PSI] <= 1e-9:
+        if values[i, PSI] <= 1e-9:
             assert len(rows) == 0
             continue
         (slot,) = rows
