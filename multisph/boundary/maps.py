@@ -218,23 +218,23 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
         kept_phi.append(phi[rows])
     stored = np.concatenate(kept)
     phi = np.concatenate(kept_phi)
-    nodes = _node_points(stored, lower, shape, spacing, dim)
     fields = np.zeros((stored.size, FIELDS))
     fields[:, PHI] = phi
     step = 1e-5 * h  # grad phi by central differences (averages at the medial axis)
-    for k in range(dim):
-        shift = np.zeros(dim)
-        shift[k] = step
-        fields[:, NORMAL + k] = (_distances(spec, kind, params, nodes + shift, dim)
-                                 - _distances(spec, kind, params, nodes - shift, dim)) / (2 * step)
+    piece = 1 << 18  # nodes at a time (the precompute's memory)
+    for first in range(0, stored.size, piece):
+        part = slice(first, min(first + piece, stored.size))
+        nodes = _node_points(stored[part], lower, shape, spacing, dim)
+        for k in range(dim):
+            shift = np.zeros(dim)
+            shift[k] = step
+            fields[part, NORMAL + k] = (_distances(spec, kind, params, nodes + shift, dim)
+                                        - _distances(spec, kind, params, nodes - shift, dim)
+                                        ) / (2 * step)
     # unit normals (central differences are shorter on a kink, e.g. a box's diagonal)
     length = np.linalg.norm(fields[:, NORMAL:NORMAL + dim], axis=1)
     fields[:, NORMAL:NORMAL + dim] /= np.where(length > 0.0, length, 1.0)[:, None]
     band = np.flatnonzero(np.abs(phi) < h)
-    # each node's tangent half-space (grad phi, phi): the rays give the residuals
-    planes = np.zeros((band.size, dim + 1))
-    planes[:, :dim] = fields[band, NORMAL:NORMAL + dim]
-    planes[:, dim] = phi[band]
     omega, weights = ray_directions(dim, count)
     volume, psi, gradient = np.empty(band.size), np.empty(band.size), np.empty((band.size, dim))
     from tqdm import tqdm
@@ -244,9 +244,13 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
               disable=band.size < 8 * chunk or None) as bar:
         for first in range(0, band.size, chunk):
             part = slice(first, min(first + chunk, band.size))
-            points = nodes[band[part]]
+            rows = band[part]
+            points = _node_points(stored[rows], lower, shape, spacing, dim)
+            # each node's tangent half-space (grad phi, phi): the rays give the residuals
+            planes = np.ascontiguousarray(np.concatenate(
+                [fields[rows, NORMAL:NORMAL + dim], phi[rows, None]], axis=1))
             map_values(points, kind, params, field, f_lower, spacing, f_shape, h, kernel_kind,
-                       omega, weights, samples, _GL_X, _GL_W, planes[part], volume[part],
+                       omega, weights, samples, _GL_X, _GL_W, planes, volume[part],
                        psi[part], gradient[part])
             bar.update(points.shape[0])
     fields[band, PSI] = psi
@@ -496,9 +500,7 @@ def map_sample(index, index_first, fields, row_first, lower, spacing, shape, pro
             c1 = cell
         else:
             c2 = cell
-        t = u - cell
-        work[18 + k] = t
-        _cubic_weights(t, weights[4 * k:4 * k + 4])
+        work[18 + k] = u - cell
     # the cell's corners first: beyond the band (-1) or farther than h + 2 spacings by their
     # multilinear phi, the solid is out of reach
     near = 0.0
@@ -538,6 +540,8 @@ def map_sample(index, index_first, fields, row_first, lower, spacing, shape, pro
             out[GRADIENT + k] = slope * out[NORMAL + k]
         out[FLAT] = 1.0
         return True
+    for k in range(dim):
+        _cubic_weights(work[18 + k], weights[4 * k:4 * k + 4])
     for f in range(FIELDS):
         out[f] = 0.0
     for k in range(3):
@@ -849,11 +853,13 @@ class VolumeMaps:
         n, dim, m = position.shape[0], self.dim, len(self.grids)
         dtype = position.dtype
         rotations, centres, origins, bodies = self._poses(sim)
-        found = np.zeros((n, m), dtype=np.bool_)
-        v_position = np.zeros((n, m, dim))
-        v_volume, v_depth, v_psi = np.zeros((n, m)), np.zeros((n, m)), np.zeros((n, m))
-        v_solid = np.zeros((n, m))
-        v_gradient, v_normal = np.zeros((n, m, dim)), np.zeros((n, m, dim))
+        # the outputs are written where found (kept from step to step: no page faults)
+        found = sim.work_array("map_found", (n, m), np.bool_)
+        v_position, v_gradient, v_normal = (sim.work_array(f"map_{name}", (n, m, dim),
+                                                           np.float64)
+                                            for name in ("position", "gradient", "normal"))
+        v_volume, v_depth, v_psi, v_solid = (sim.work_array(f"map_{name}", (n, m), np.float64)
+                                             for name in ("volume", "depth", "psi", "solid"))
         virtual_particles(position.astype(np.float64), self.index, self.index_first,
                           self.fields, self.row_first, self.lowers,
                           self.spacings, self.shapes, self.profile, self.table, rotations,
@@ -914,7 +920,8 @@ class VolumeMaps:
                     index, gradient)
         kernel_sum = pairs.kernel_sum
         if kernel_sum is not None:
-            kernel_sum = kernel_sum + v_psi.sum(axis=1).astype(kernel_sum.dtype)
+            psi = np.where(found, v_psi, 0.0).sum(axis=1)
+            kernel_sum = kernel_sum + psi.astype(kernel_sum.dtype)
         self.query_seconds += _time.perf_counter() - started
         self.queries += count
         return boundary, NeighborList(start, end, index, gradient, kernel_sum)
