@@ -869,8 +869,8 @@ class VolumeMaps:
                           sim.work_array("map_work", (n, WORK), np.float64))
         # the boundary particles a wall of samples would have in each support: V_B / V, of
         # which the virtual particle counts one (DFSPH's neighbour count)
-        self.extra_count = np.sum(np.where(found, v_solid / self.particle_volume - 1.0, 0.0),
-                                  axis=1).astype(dtype)
+        solid = np.where(found, v_solid, self.particle_volume)  # unwritten slots count 0
+        self.extra_count = np.sum(solid / self.particle_volume - 1.0, axis=1).astype(dtype)
         rows, maps = np.nonzero(found)  # particle-major: each particle's virtual ones in a row
         count = rows.size
         self.virtual_count = count

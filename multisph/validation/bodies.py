@@ -156,6 +156,23 @@ def held_disc(across: int, spacing: float = 0.01, motion: str = "kinematic",
                         "motion": motion}]}))
 
 
+def held_disc_forces(across: int, representation: str = "particles") -> tuple[float, ...]:
+    """(sideways force, upward force) / rho g V and torque / (rho g V r) on the held disc of
+    :func:`held_disc` (d = 1 cm at 20 across, 0.5 cm otherwise), averaged over 0.5-0.7 s."""
+    spacing = 0.01 if across == 20 else 0.005
+    sim = held_disc(across, spacing, representation=representation)
+    sim.run_until(0.5)
+    samples = []
+    while sim.time < 0.7:
+        sim.step()
+        force, torque = entry_forces(sim, point=[0.3, 0.25])
+        samples.append(np.concatenate([force[1], torque[1]]))
+    fx, fy, *_, tz = np.mean(samples, axis=0)
+    radius = across * spacing / 2
+    buoyancy = WATER * 9.81 * np.pi * radius**2
+    return fx / buoyancy, fy / buoyancy, tz / (buoyancy * radius)
+
+
 def block_scene(gravity=(0.0, -9.81), box=((0.1, 0.02), (0.2, 0.07)), more=(),
                 **body) -> Simulation:
     """A dry tank 0.6 m wide (a little water held behind a dam in its far corner) and a
@@ -265,26 +282,16 @@ def archimedes(quick: bool) -> CaseResult:
     sizes = (20,) if quick else (20, 40)
     ratios = []
     for across in sizes:
-        spacing = 0.01 if across == 20 else 0.005
-        sim = held_disc(across, spacing)
-        sim.run_until(0.5)
-        samples = []
-        while sim.time < 0.7:
-            sim.step()
-            force, torque = entry_forces(sim, point=[0.3, 0.25])
-            samples.append(np.concatenate([force[1], torque[1]]))
-        fx, fy, *_, tz = np.mean(samples, axis=0)
-        radius = across * spacing / 2
-        buoyancy = WATER * 9.81 * np.pi * radius**2
-        ratios.append(fy / buoyancy)
+        side, up, turn = held_disc_forces(across)
+        ratios.append(up)
         figures.append(Figure(f"disc {across} across: upward force / rho g V - 1",
-                              fy / buoyancy - 1.0, 0.02, "abs<",
+                              up - 1.0, 0.02, "abs<",
                               note="the fluid stands ~0.2 spacings off the samples: the "
                               "displaced disc is ~0.4 spacings wider"))
-        figures.append(Figure(f"disc {across} across: sideways force / rho g V", fx / buoyancy,
+        figures.append(Figure(f"disc {across} across: sideways force / rho g V", side,
                               0.01, "abs<"))
-        figures.append(Figure(f"disc {across} across: torque / (rho g V r)",
-                              tz / (buoyancy * radius), 0.01, "abs<"))
+        figures.append(Figure(f"disc {across} across: torque / (rho g V r)", turn, 0.01,
+                              "abs<"))
     fig, ax = subplots()
     ax.plot(sizes, ratios, "o-", label="multisph")
     ax.axhline(1.0, color="k", ls="--", label="rho g V")
@@ -297,21 +304,16 @@ def archimedes(quick: bool) -> CaseResult:
                       plots=[("Buoyancy against the body's size", fig)])
 
 
-@case("floating_draft", "Floating boxes",
-      "Archimedes: a body of relative density s floats with s of its height submerged; "
-      "the metacentric stability of a floating square", expected_seconds=300.0,
-      quick_seconds=120.0)
-def floating_draft(quick: bool) -> CaseResult:
-    figures = []
+def floating_runs(runs, figures: list, representation: str = "particles",
+                  prefix: str = "") -> dict:
+    """Float the box of :func:`floating_box` to 2 s for each (s, solver, coupling) of ``runs``:
+    its draft and tilt into ``figures``, and {label: (t, draft / H) rows}."""
     height = FLOAT_BOX[1]
-    runs = [(s, solver, "auto") for s in (0.25, 0.5, 0.75) for solver in ("dfsph", "wcsph")]
-    runs += [(0.05, "dfsph", "strong"), (0.05, "dfsph", "weak")]
-    if quick:
-        runs = [(0.5, "dfsph", "auto"), (0.05, "dfsph", "strong")]
     series = {}
     for relative, solver, coupling in runs:
-        sim = floating_box(relative, solver, coupling)
-        label = f"s = {relative:g}, {solver}" + (f", {coupling}" if coupling != "auto" else "")
+        sim = floating_box(relative, solver, coupling, representation=representation)
+        label = f"{prefix}s = {relative:g}, {solver}" + (
+            f", {coupling}" if coupling != "auto" else "")
         heights = []
         try:
             while sim.time < 2.0:
@@ -324,6 +326,20 @@ def floating_draft(quick: bool) -> CaseResult:
         error = (draft(sim, height) - relative * height) / sim.particle_diameter
         figures.append(Figure(f"{label}: (draft - s H) / d at 2 s", error, 0.5, "abs<"))
         figures.append(Figure(f"{label}: tilt at 2 s", abs(tilt(sim)), 0.05, "<", unit="rad"))
+    return series
+
+
+@case("floating_draft", "Floating boxes",
+      "Archimedes: a body of relative density s floats with s of its height submerged; "
+      "the metacentric stability of a floating square", expected_seconds=300.0,
+      quick_seconds=120.0)
+def floating_draft(quick: bool) -> CaseResult:
+    figures = []
+    runs = [(s, solver, "auto") for s in (0.25, 0.5, 0.75) for solver in ("dfsph", "wcsph")]
+    runs += [(0.05, "dfsph", "strong"), (0.05, "dfsph", "weak")]
+    if quick:
+        runs = [(0.5, "dfsph", "auto"), (0.05, "dfsph", "strong")]
+    series = floating_runs(runs, figures)
     layered = [("dfsph", "none", "hu_adams2006"), ("dfsph", "none", "solenthaler2008"),
                ("iisph", "none", "solenthaler2008")]
     if not quick:

@@ -20,8 +20,11 @@ from multisph.boundary.maps import (
     map_sample,
 )
 from multisph.boundary.volume_map import volume_map_values
-from multisph.simulation import BlowUpError
-from multisph.validation.bodies import FLOAT_BOX, WATER, draft, floating_box, held_disc, tilt
+from multisph.validation.bodies import (
+    WATER,
+    floating_runs,
+    held_disc_forces,
+)
 from multisph.validation.case import CaseResult, Figure, case, subplots
 
 H = 0.04  # the support radius of the field checks
@@ -149,48 +152,21 @@ def volume_map(quick: bool) -> CaseResult:
     plots.append(("Floor force of a tank at rest", fig))
     # Archimedes on a held disc given by a map (in a map tank)
     for across in ((20,) if quick else (20, 40)):
-        spacing = 0.01 if across == 20 else 0.005
-        sim = held_disc(across, spacing, representation="volume_map")
-        sim.run_until(0.5)
-        samples = []
-        while sim.time < 0.7:
-            sim.step()
-            force, torque = entry_forces(sim, point=[0.3, 0.25])
-            samples.append(np.concatenate([force[1], torque[1]]))
-        fx, fy, *_, tz = np.mean(samples, axis=0)
-        radius = across * spacing / 2
-        buoyancy = WATER * 9.81 * np.pi * radius**2
+        side, up, turn = held_disc_forces(across, "volume_map")
         figures.append(Figure(f"map disc {across} across: upward force / rho g V - 1",
-                              fy / buoyancy - 1.0, 0.02, "abs<",
-                              note="mean over 0.5-0.7 s"))
-        figures.append(Figure(f"map disc {across} across: sideways force / rho g V",
-                              fx / buoyancy, 0.01, "abs<"))
-        figures.append(Figure(f"map disc {across} across: torque / (rho g V r)",
-                              tz / (buoyancy * radius), 0.01, "abs<"))
+                              up - 1.0, 0.02, "abs<", note="mean over 0.5-0.7 s"))
+        figures.append(Figure(f"map disc {across} across: sideways force / rho g V", side,
+                              0.01, "abs<"))
+        figures.append(Figure(f"map disc {across} across: torque / (rho g V r)", turn, 0.01,
+                              "abs<"))
     # floating boxes given by maps
-    height = FLOAT_BOX[1]
     runs = [(s, solver, "auto") for s in (0.25, 0.5, 0.75) for solver in ("dfsph", "wcsph")]
     runs += [(0.05, "dfsph", "strong")]
     if quick:
         runs = [(0.5, "dfsph", "auto"), (0.05, "dfsph", "strong")]
     fig, ax = subplots(figsize=(6.4, 4.2))
-    for relative, solver, coupling in runs:
-        sim = floating_box(relative, solver, coupling, representation="volume_map")
-        label = f"map box s = {relative:g}, {solver}" + (
-            f", {coupling}" if coupling != "auto" else "")
-        heights = []
-        try:
-            while sim.time < 2.0:
-                sim.step()
-                heights.append((sim.time, draft(sim, height) / height))
-        except BlowUpError as error:
-            figures.append(Figure(f"{label}: ran to 2 s", 0.0, 0.5, ">", note=str(error)[:120]))
-            continue
-        data = np.array(heights)
+    for label, data in floating_runs(runs, figures, "volume_map", "map box ").items():
         ax.plot(data[:, 0], data[:, 1], label=label)
-        error = (draft(sim, height) - relative * height) / sim.particle_diameter
-        figures.append(Figure(f"{label}: (draft - s H) / d at 2 s", error, 0.5, "abs<"))
-        figures.append(Figure(f"{label}: tilt at 2 s", abs(tilt(sim)), 0.05, "<", unit="rad"))
     ax.set_xlabel("t (s)")
     ax.set_ylabel("draft / box height")
     ax.legend(fontsize=7)
