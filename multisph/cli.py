@@ -81,12 +81,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true",
                      help="continue from the newest checkpoint in the output directory")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _scene_options(run)
     run.add_argument("--render", action="store_true",
                      help="render each frame while the run goes on (RUN_DIR/render/live/), then "
                           "all frames on one colour scale and a movie (as 'multisph render')")
     info = commands.add_parser("info", help="describe a scene without running it",
                                description="Particle counts, time step and memory estimates.")
     info.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _scene_options(info)
     render = commands.add_parser(
         "render", help="render a run's frames to PNGs and an MP4 movie",
         description="PNG frames and an MP4 movie of a finished or running simulation, "
@@ -152,6 +154,24 @@ def build_parser() -> argparse.ArgumentParser:
                           help="list the cases and their expected run times")
     validate.add_argument("--quick", action="store_true", help="coarse and short runs")
     return parser
+
+
+def _scene_options(command) -> None:
+    command.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                         dest="settings",
+                         help="change a scene key, checked like the file: "
+                              "--set simulation.particle_radius=0.02, --set pressure.solver=iisph, "
+                              "--set boundaries.2.density=500 (repeatable)")
+    command.add_argument("--max-particles", metavar="N", type=int, default=None,
+                         help="coarsen the scene (a larger particle radius) to at most N fluid "
+                              "particles")
+
+
+def _load_scene(args) -> Scene:
+    scene = Scene.from_toml(args.scene, args.settings, args.max_particles)
+    for note in scene.notes:
+        print(f"multisph: {note}", file=sys.stderr)
+    return scene
 
 
 def describe(scene: Scene) -> list[str]:
@@ -232,7 +252,7 @@ def describe(scene: Scene) -> list[str]:
 
 
 def _cmd_info(args) -> int:
-    scene = Scene.from_toml(args.scene)
+    scene = _load_scene(args)
     for note in scene.warnings():
         print(f"multisph: warning: {note}", file=sys.stderr)
     print("\n".join(describe(scene)))
@@ -240,7 +260,7 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    scene = Scene.from_toml(args.scene)
+    scene = _load_scene(args)
     out = args.out if args.out is not None else Path("runs") / file_stem(scene.name)
     on_frame = _live_renderer(out) if args.render else None
     result = run_scene(scene, out, until=args.until, resume=args.resume,

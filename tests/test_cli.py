@@ -531,3 +531,51 @@ def test_log_shows_what_the_models_repaired_or_split(tmp_path):
     upwind = log(unmixing_scene(0.025, end_time=0.3), "upwind")
     assert sum(int(r["mixture_repaired_particles"]) for r in upwind) == 0
     assert all(float(r["mean_scalar_substeps"]) == 0.0 for r in upwind)
+
+
+def test_set_changes_a_key_checked_like_the_file(tmp_path, capsys):
+    """--set KEY=VALUE (dotted keys, array entries counted from 1, bare words as strings)
+    changes the scene before it is checked; a wrong value is refused naming the key."""
+    scene = write_scene(tmp_path)
+    code, out, err = run_cli(capsys, "info", scene, "--set", "simulation.particle_radius=0.01",
+                             "--set", "materials.1.density=900")
+    assert code == 0, err
+    assert "particle radius 0.01 m" in out and "rest density 900 kg/m^3" in out
+    code, _, err = run_cli(capsys, "info", scene, "--set", "pressure.solver=fast")
+    assert code == 2
+    assert_one_error_line(err, "[pressure] solver = 'fast'", "'dfsph'")
+    code, _, err = run_cli(capsys, "info", scene, "--set", "boundaries.3.density=1")
+    assert code == 2
+    assert_one_error_line(err, "--set", "number them 1 to 1")
+    code, _, err = run_cli(capsys, "info", scene, "--set", "no_equals_sign")
+    assert code == 2
+    assert_one_error_line(err, "KEY=VALUE")
+
+
+def test_max_particles_coarsens_a_scene_to_fit_and_says_so(tmp_path, capsys):
+    scene = write_scene(tmp_path, lambda d: d["simulation"].update(particle_radius=0.005))
+    code, out, err = run_cli(capsys, "info", scene, "--max-particles", "40")
+    assert code == 0, err
+    count = int(out.split("fluid particles: ")[1].split()[0])
+    assert 0 < count <= 40
+    assert "multisph: --max-particles 40: particle_radius 0.005 ->" in err
+
+
+def test_overlapping_fluid_blocks_are_refused_with_both_blocks_and_the_fix(tmp_path, capsys):
+    """A block placed inside another without paint = true would put particles on top of each
+    other (a blow-up in the first steps): refused, naming both blocks and the fix."""
+    def drop(d):
+        d["fluid_blocks"].append({"material": "water", "min": [0.02, 0.02],
+                                  "max": [0.06, 0.06]})
+
+    code, _, err = run_cli(capsys, "info", write_scene(tmp_path, drop))
+    assert code == 2
+    assert_one_error_line(err, "[[fluid_blocks]] #2", "overlaps [[fluid_blocks]] #1",
+                          "paint = true")
+
+    def painted(d):
+        drop(d)
+        d["fluid_blocks"][-1]["paint"] = True
+
+    code, _, err = run_cli(capsys, "info", write_scene(tmp_path, painted))
+    assert code == 0, err

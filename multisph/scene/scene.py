@@ -40,6 +40,8 @@ class Scene:
         out when the fluid is built, so nothing would be left to simulate)."""
         # fluid particles left out inside solid obstacles, per entry (obstacle_warnings)
         self.obstacle_removed: dict[int, int] = {}
+        # what the command line changed (Scene.from_toml's max_particles), for the user
+        self.notes: list[str] = []
         if not any(b["type"] in ("box_obstacle", "sphere") for b in self.settings["boundaries"]):
             return
         fluid = build_fluid(self)
@@ -52,7 +54,29 @@ class Scene:
                              "half a spacing of it; move the blocks or the obstacles")
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> Scene:
+    def from_toml(cls, path: str | Path, settings: list[str] | tuple = (),
+                  max_particles: int | None = None) -> Scene:
+        """The scene of a TOML file; ``settings``: ``KEY=VALUE`` changes (``--set``) and
+        ``max_particles``: coarsened to at most that many fluid particles
+        (:mod:`multisph.scene.overrides`; the change is in :attr:`notes`)."""
+        data, path = cls._read_toml(path)
+        notes = []
+        if settings:
+            from multisph.scene.overrides import apply_settings
+
+            data = apply_settings(data, list(settings), str(path))
+        if max_particles is not None:
+            from multisph.scene.overrides import coarsen
+
+            data, note = coarsen(data, str(path), path.parent, max_particles)
+            if note:
+                notes.append(note)
+        scene = cls.from_dict(data, source=str(path), base_dir=path.parent)
+        scene.notes = notes
+        return scene
+
+    @staticmethod
+    def _read_toml(path: str | Path) -> tuple[dict, Path]:
         path = Path(path)
         try:
             with open(path, "rb") as fh:
@@ -77,7 +101,7 @@ class Scene:
             where = f"(at the end of the file, line {text.count(chr(10)) + 1})"
             raise SceneError(f"{path}: not valid TOML: "
                              f"{str(exc).replace('(at end of document)', where)}") from None
-        return cls.from_dict(data, source=str(path), base_dir=path.parent)
+        return data, path
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", base_dir: str | Path = ".") -> Scene:

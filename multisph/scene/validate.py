@@ -336,6 +336,7 @@ def _fluid_blocks(v: _Validator, data: dict, source: str, out: dict, names: list
                          f"({2.0 * sim['particle_radius']}) wide on every axis")
     for position in room.positions:
         room.coordinates(*position)
+    _overlapping_blocks(v, out["fluid_blocks"], spacing, dim)
     for i, n in lattices:
         if n == 0:
             block = out["fluid_blocks"][i - 1]
@@ -411,6 +412,26 @@ def _emitters(v: _Validator, data: dict, source: str, out: dict, names: list,
     if not sim["flow"] and out["emitters"]:
         v.fail("[simulation]", "flow", False, "particles held still (flow = false) take no "
                "[[emitters]]; remove them or set flow = true")
+
+
+def _overlapping_blocks(v: _Validator, blocks: list[dict], spacing: float, dim: int) -> None:
+    """Refuse two blocks (neither painted) that share a volume deeper than half a spacing on
+    every axis: their particles would lie on or next to each other, and the first steps blow up
+    (a drop placed in a tank without ``paint = true``)."""
+    for j, later in enumerate(blocks, 1):
+        if later["paint"]:
+            continue
+        for i, earlier in enumerate(blocks[:j - 1], 1):
+            if earlier["paint"]:
+                continue
+            low = [max(earlier["min"][k], later["min"][k]) for k in range(dim)]
+            high = [min(earlier["max"][k], later["max"][k]) for k in range(dim)]
+            if all(high[k] - low[k] > 0.5 * spacing for k in range(dim)):
+                v.fail(f"[[fluid_blocks]] #{j}", "min", later["min"],
+                       f"the block overlaps [[fluid_blocks]] #{i} (both fill {low} - {high}): "
+                       "their particles would lie on or next to each other and the first "
+                       f"steps blow up; set paint = true on #{j} to give #{i}'s particles "
+                       f"there its material instead, or move the block out of #{i}")
 
 
 def _boundaries(v: _Validator, data: dict, source: str, out: dict, room: _Room) -> None:

@@ -120,6 +120,9 @@ def _base_scenes() -> list[tuple[str, dict]]:
     scenes = []
     for path in sorted(EXAMPLES.glob("*.toml")):
         data = tomllib.loads(path.read_text(encoding="utf-8"))
+        for entry in data.get("boundaries", []):  # the mutations are written elsewhere
+            if "file" in entry and not Path(entry["file"]).is_absolute():
+                entry["file"] = str(path.parent / entry["file"])
         for _ in range(8):
             try:
                 est = estimate(Scene.from_dict(data, source=str(path), base_dir=path.parent))

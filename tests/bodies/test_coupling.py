@@ -198,11 +198,12 @@ def test_strong_coupling_is_refused_where_the_solver_has_no_jacobi_iterations():
         Scene.from_dict(scene)
 
 
-def _dropped_boxes() -> dict:
+def _dropped_boxes(representation: str = "particles") -> dict:
     """Two boxes dropped into a small tank of water (one lands on the other's side)."""
     return {"name": "dropped", "simulation": {"dimension": 2, "particle_radius": 0.01,
                                               "end_time": 0.3},
             "output": {"fps": 20.0},
+            "boundary_handling": {"representation": representation},
             "materials": [{"name": "w", "density": 1000.0}],
             "fluid_blocks": [{"material": "w", "min": [0, 0], "max": [0.6, 0.2]}],
             "boundaries": [{"type": "box", "min": [0, 0], "max": [0.6, 0.5]},
@@ -213,17 +214,19 @@ def _dropped_boxes() -> dict:
                             "motion": "dynamic", "density": 1500.0}]}
 
 
-def test_a_resumed_run_with_bodies_equals_the_uninterrupted_one(tmp_path):
+@pytest.mark.parametrize("representation", ["particles", "volume_map"])
+def test_a_resumed_run_with_bodies_equals_the_uninterrupted_one(tmp_path, representation):
     """The checkpoint holds the bodies' poses, velocities and accelerations: a run split at
     0.13 s and resumed ends in the same particles and the same bodies as one run, and its
-    bodies.csv has the same rows."""
+    bodies.csv has the same rows (bodies and tank as samples, or as volume maps)."""
     from multisph.io.checkpoint import latest_checkpoint, load_checkpoint
     from multisph.runner import run_scene
 
     full, split = tmp_path / "full", tmp_path / "split"
-    run_scene(Scene.from_dict(_dropped_boxes()), full, progress=False)
-    run_scene(Scene.from_dict(_dropped_boxes()), split, until=0.13, progress=False)
-    run_scene(Scene.from_dict(_dropped_boxes()), split, resume=True, progress=False)
+    scene = _dropped_boxes(representation)
+    run_scene(Scene.from_dict(scene), full, progress=False)
+    run_scene(Scene.from_dict(scene), split, until=0.13, progress=False)
+    run_scene(Scene.from_dict(scene), split, resume=True, progress=False)
     (a, meta_a), (b, meta_b) = (load_checkpoint(latest_checkpoint(d / "checkpoints"))
                                 for d in (full, split))
     assert meta_a["bodies"] == meta_b["bodies"]
