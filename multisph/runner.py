@@ -81,9 +81,10 @@ __all__ = ["MAX_PAIR_TESTS", "MAX_STEPS", "BlowUpRunError", "Estimate", "RunErro
 
 FRAME_PATTERN = re.compile(r"^frame_(\d+)\.vtp$")
 LOG_COLUMNS = ("frame", "time", "step", "dt", "particles", "removed", "mean_density_error",
-               "max_speed", "mean_pressure_iterations", "mean_divergence_iterations",
-               "unconverged_solves", "mean_viscosity_iterations", "mean_scalar_substeps",
-               "phase_switches", "mixture_repaired_particles", "mixture_repaired_volume")
+               "compression_percent", "max_speed", "mean_pressure_iterations",
+               "mean_divergence_iterations", "unconverged_solves", "mean_viscosity_iterations",
+               "mean_scalar_substeps", "phase_switches", "mixture_repaired_particles",
+               "mixture_repaired_volume")
 # figures of the steps that log.csv sums over a frame's steps (the effects' step_figures);
 # mean_scalar_substeps is their mean per step
 _SUMMED = ("scalar_substeps", "phase_switches", "mixture_repaired_particles",
@@ -313,13 +314,18 @@ class _Run:
         s = sim.state
         steps = self.stats["steps"]
         if s.count:
-            rho_error = float(np.mean(np.abs(s.density / s.rest_density - 1.0)))
+            # |rho / rho0 - 1| with the free surface's deficit, and the compression alone that
+            # the pressure solve's tolerance ([pressure] max_density_error, %) bounds
+            ratio = s.density / s.rest_density - 1.0
+            rho_error = float(np.mean(np.abs(ratio)))
+            compression = 100.0 * float(np.mean(np.maximum(ratio, 0.0)))
             vmax = float(np.sqrt(np.max(np.sum(s.velocity.astype(np.float64) ** 2, axis=1))))
         else:
-            rho_error = vmax = 0.0
+            rho_error = compression = vmax = 0.0
         mean = (lambda k: self.stats[k] / steps) if steps else (lambda k: 0.0)
         return [str(index), repr(float(sim.time)), str(sim.step_count), f"{sim.dt:.6g}",
-                str(s.count), str(sim.removed_count), f"{rho_error:.6g}", f"{vmax:.6g}",
+                str(s.count), str(sim.removed_count), f"{rho_error:.6g}",
+                f"{compression:.6g}", f"{vmax:.6g}",
                 f"{mean('pressure_iterations'):.4g}", f"{mean('divergence_iterations'):.4g}",
                 str(self.stats["unconverged_solves"]), f"{mean('viscosity_iterations'):.4g}",
                 f"{mean('scalar_substeps'):.4g}", str(self.stats["phase_switches"]),

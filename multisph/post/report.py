@@ -33,7 +33,8 @@ __all__ = ["write_report"]
 MAX_MOVIE_BYTES = 20 * 1024 * 1024
 STRIP_FRAMES = 4
 _UNITS = {"time": "s", "dt": "s", "max_speed": "m/s", "kinetic_energy": "J",
-          "potential_energy": "J", "total_energy": "J"}
+          "potential_energy": "J", "total_energy": "J", "compression_percent": "%",
+          "mean_density_error": "mean |rho / rho0 - 1|"}
 _CSS = """
 body { font-family: sans-serif; margin: 2em auto; max-width: 1150px; color: #222; }
 h1 { margin: 0 0 0.2em 0; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2em; }
