@@ -622,6 +622,34 @@ class Simulation:
             **s.frame_fields(),
         }
 
+    def field(self, name: str, phase: str | None = None) -> np.ndarray:
+        """A copy of the particles' field ``name``, as the frames name it: ``position``,
+        ``velocity``, ``speed``, ``density``, ``pressure``, ``material`` (ids into
+        ``scene.material_names``), ``particle_id`` and the methods' fields (``temperature``,
+        ``concentration_<name>``, a mixture's ``volume_fraction``, ...). ``phase``: the column
+        of one material of a per-material field, by its name
+        (``sim.field("volume_fraction", phase="oil")``)."""
+        fields = {"position": self.state.position, **self.point_fields()}
+        if name not in fields:
+            raise KeyError(f"no particle field {name!r}; the fields are "
+                           + ", ".join(sorted(fields)))
+        values = fields[name]
+        if phase is None:
+            return np.array(values, copy=True)
+        names = self.scene.material_names
+        if values.ndim != 2 or values.shape[1] != len(names):
+            raise KeyError(f"the field {name!r} has no column per material: give no phase")
+        if phase not in names:
+            raise KeyError(f"no material {phase!r}; the materials are " + ", ".join(names))
+        return np.array(values[:, names.index(phase)], copy=True)
+
+    def write_frame(self, path) -> None:
+        """Write the particles and their fields to a VTK PolyData file (``.vtp``) at ``path``,
+        as a run's frames are written."""
+        from multisph.io.vtk import write_vtp
+
+        write_vtp(path, self.state.position, self.point_fields())
+
     def checkpoint_meta(self) -> dict:
         return {"time": self.time, "step_count": self.step_count, "dt": self.dt,
                 "solver": self.solver.checkpoint_meta(),

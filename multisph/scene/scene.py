@@ -117,6 +117,11 @@ class Scene:
         return self.settings["simulation"]["dimension"]
 
     @property
+    def material_names(self) -> list[str]:
+        """The ``[[materials]]`` names, in the order of the particles' ``material`` ids."""
+        return [m["name"] for m in self.settings["materials"]]
+
+    @property
     def dtype(self):
         return np.float32 if self.settings["simulation"]["precision"] == "float32" else np.float64
 
