@@ -2,9 +2,9 @@
 
     python examples/python_api.py [--out DIR]
 
-A layer of oil (800 kg/m^3) over water in a small 2D tank, at rest. After 0.5 s the script plots each particle's pressure against its depth with the
-hydrostatic pressure of the two layers, and writes the last state as a VTK file beside the
-picture.
+A layer of oil (800 kg/m^3) over water in a small 2D tank, at rest. After 0.5 s the script
+plots each particle's pressure against its depth with the hydrostatic pressure of the two
+layers, and writes the last state as a VTK file beside the picture.
 """
 
 from __future__ import annotations
