@@ -10,7 +10,7 @@ Formats (``--format``):
   of .vtp files.
 * ``csv``: ``statistics.csv``, one row per frame: ``log.csv``'s columns plus the kinetic,
   potential and total energy and, per material, the particle count, the volume ``N V`` and the
-  mean density error.
+  mean density error (a mixture's phases by their volume fractions: sum_i alpha_k,i).
 * ``surface``: the liquid surface of every material of every frame (3D runs), as OBJ or PLY
   (``multisph.post.surface``).
 """
@@ -244,6 +244,15 @@ def frame_statistics(run: RunFrames) -> tuple[list[str], list[list[float]]]:
             points, fields = run.read(frame)
             material = np.asarray(fields.get("material", np.zeros(len(points), int)), int)
             mass = rest[np.clip(material, 0, len(rest) - 1)] * volume
+            # a mixture's phases by volume (sum_i alpha_k,i V), not by the particles' labels
+            # (the phase of largest fraction, which jumps as fractions cross one half)
+            fractions = fields.get("volume_fraction")
+            if fractions is not None and (np.ndim(fractions) != 2
+                                          or np.shape(fractions)[1] != len(names)):
+                fractions = None
+            if fractions is not None:
+                fractions = np.asarray(fractions, np.float64)
+                mass = volume * (fractions @ rest)
             velocity = np.asarray(fields.get("velocity", np.zeros_like(points)), np.float64)
             kinetic = 0.5 * float(np.sum(mass * np.sum(velocity**2, axis=1)))
             potential = -float(np.sum(mass * (points.astype(np.float64) @ gravity[:run.dim])))
@@ -251,11 +260,12 @@ def frame_statistics(run: RunFrames) -> tuple[list[str], list[list[float]]]:
             density = fields.get("density")
             for code in range(len(names)):
                 mine = material == code
-                count = int(mine.sum())
+                count = float(mine.sum()) if fractions is None else float(
+                    np.sum(fractions[:, code]))
                 error = math.nan
-                if density is not None and count:
+                if density is not None and mine.any():
                     error = float(np.mean(np.abs(density[mine] / rest[code] - 1.0)))
-                row += [float(count), count * volume, error]
+                row += [count, count * volume, error]
         rows.append(row)
     return header, rows
 

@@ -127,3 +127,27 @@ def test_export_errors(run_2d: Path, capsys) -> None:
     assert cli.main(["export", str(run_2d), "--format", "surface"]) == 2
     assert "3D runs" in capsys.readouterr().err
     assert cli.main(["export", str(run_2d), "--format", "gltf"]) == 2
+
+
+def test_a_mixtures_statistics_count_its_phases_by_volume(tmp_path: Path) -> None:
+    """A block of a 30 / 70 water-oil mixture: every particle is labelled oil (its largest
+    fraction), but statistics.csv counts 0.3 and 0.7 of the particles in each phase."""
+    from multisph import Scene
+    from multisph.runner import run_scene
+
+    scene = Scene.from_dict({
+        "name": "mix", "simulation": {"dimension": 2, "particle_radius": 0.01,
+                                      "end_time": 0.02},
+        "output": {"fps": 100.0},
+        "mixture": {"model": "ren2014"}, "multiphase": {"formulation": "standard"},
+        "pressure": {"solver": "wcsph", "sound_speed": 20.0},
+        "materials": [{"name": "water", "density": 1000.0}, {"name": "oil", "density": 800.0}],
+        "fluid_blocks": [{"material": "oil", "min": [0, 0], "max": [0.1, 0.1],
+                          "fractions": {"water": 0.3, "oil": 0.7}}],
+        "boundaries": [{"type": "box", "min": [0, 0], "max": [0.1, 0.2]}]})
+    run_scene(scene, tmp_path / "run", progress=False)
+    result = export_run(tmp_path / "run", "csv", tmp_path / "csv")
+    with open(result.files[0], newline="") as fh:
+        first = next(csv.DictReader(fh))
+    assert float(first["particles_water"]) == pytest.approx(0.3 * 25)
+    assert float(first["particles_oil"]) == pytest.approx(0.7 * 25)
