@@ -343,10 +343,13 @@ def _choose_backend(run: RunFrames, backend: str, notes: list[str],
 
 # -------------------------------------------------------------------------------- API
 def frame_image(run: RunFrames, frame: Frame, field_name: str, *, backend: str = "matplotlib",
-                value_range: tuple[float, float] | None = None) -> np.ndarray:
+                value_range: tuple[float, float] | None = None,
+                scale_frames: list[Frame] | None = None) -> np.ndarray:
     """One frame as an RGB array (for the report and the gallery), without writing files.
 
     ``backend="pyvista"`` runs the probe first and raises :class:`RenderError` if it fails.
+    ``scale_frames``: the frames whose values and extent set the colour scale and the view (a
+    strip of frames on one scale, as ``render`` draws a run); default the frame alone.
     """
     if backend == "pyvista":
         ok, reason = probe_pyvista()
@@ -362,7 +365,7 @@ def frame_image(run: RunFrames, frame: Frame, field_name: str, *, backend: str =
     if field_name in MIXED_FIELDS:
         colors = mixed_colors(fields[field_name], material_palette(run))
         categories = _categories(run, colors_count(fields[field_name]) - 1)
-    vr, bounds = _scan(run, [frame], field_name)
+    vr, bounds = _scan(run, scale_frames or [frame], field_name)
     cls = _PyvistaFrames if backend == "pyvista" else _MatplotlibFrames
     return cls(run, field_name, value_range or vr, bounds, categories).image(
         points, values, frame.time, colors=colors)

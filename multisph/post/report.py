@@ -66,6 +66,16 @@ def _file_data(path: Path, mime: str) -> str:
     return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
+def zero_series(header: list[str], rows: list[list[float]]) -> list[str]:
+    """The statistics that are zero in every frame (summarised in one line, not plotted)."""
+    if not rows:
+        return []
+    data = np.array(rows, dtype=np.float64)
+    return [n for n in header if n not in ("frame", "time")
+            and np.isfinite(data[:, header.index(n)]).any()
+            and np.all(np.nan_to_num(data[:, header.index(n)]) == 0.0)]
+
+
 def _time_series(header: list[str], rows: list[list[float]]) -> str | None:
     """One figure with a panel per statistic against time, as a data URL."""
     if not rows:
@@ -73,7 +83,8 @@ def _time_series(header: list[str], rows: list[list[float]]) -> str | None:
     data = np.array(rows, dtype=np.float64)
     time = data[:, header.index("time")]
     names = [n for n in header if n not in ("frame", "time")
-             and np.isfinite(data[:, header.index(n)]).any()]
+             and np.isfinite(data[:, header.index(n)]).any()
+             and n not in zero_series(header, rows)]
     if not names:
         return None
     cols = 3
@@ -178,8 +189,12 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     plots = _time_series(header, rows)
     if plots:
         parts.append(f'<img class="main" alt="time series of the statistics" src="{plots}">')
-    else:
+    elif not rows:
         parts.append("<p>No statistics (log.csv is missing or empty).</p>")
+    zeros = zero_series(header, rows)
+    if zeros:
+        parts.append('<p class="muted" id="zero-series">0 in every frame: '
+                     + html.escape(", ".join(zeros)) + "</p>")
 
     bodies = _body_series(run.run_dir / "bodies.csv", run.dim)
     if bodies:
@@ -198,9 +213,9 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
     parts.append(f"<h2>Frames</h2><p class=\"muted\">coloured by {html.escape(field_name)}</p>"
                  '<div class="strip">')
     picks = sorted({round(i) for i in np.linspace(0, len(run.frames) - 1, STRIP_FRAMES)})
-    for i in picks:
-        frame = run.frames[i]
-        src = _png_data(frame_image(run, frame, field_name))
+    strip = [run.frames[i] for i in picks]
+    for frame in strip:  # one colour scale and view for the strip, as render draws a run
+        src = _png_data(frame_image(run, frame, field_name, scale_frames=strip))
         parts.append(f'<figure><img alt="frame {frame.index}" src="{src}"><figcaption>frame '
                      f"{frame.index}, t = {frame.time:.4g} s</figcaption></figure>")
     parts.append("</div>")

@@ -43,6 +43,27 @@ def test_report_2d(run_2d: Path, tmp_path: Path, capsys) -> None:
     assert len(sources) == 2 + 4  # the last frame, the statistics, a strip of 4 frames
     for text in ("tiny 2d", "Statistics", "water, oil", "&quot;particle_radius&quot;: 0.02"):
         assert text in page
+    # the statistics that stay 0 (no phase change, no unconverged solve) in one line
+    zero_line = re.search(r'id="zero-series">0 in every frame: ([^<]*)<', page)
+    assert zero_line and "phase_switches" in zero_line.group(1)
+
+
+def test_the_reports_strip_shares_one_colour_scale(run_2d: Path, monkeypatch) -> None:
+    """The strip's frames are drawn on the range and view of all of them, as render draws a
+    run: frame_image gets the strip's frames for its scale."""
+    from multisph.post import render, report
+
+    scales = []
+    original = render.frame_image
+
+    def recording(run, frame, field_name, **options):
+        scales.append([f.index for f in options.get("scale_frames") or [frame]])
+        return original(run, frame, field_name, **options)
+
+    monkeypatch.setattr(report, "frame_image", recording)
+    report.write_report(run_2d, run_2d / "scale.html")
+    strip = scales[-4:]
+    assert len({tuple(s) for s in strip}) == 1 and len(strip[0]) == 4
 
 
 def test_report_3d_with_movie(run_3d: Path, tmp_path: Path) -> None:
