@@ -23,6 +23,18 @@ CATEGORY_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
                    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
 
 
+# the units of the particles' fields on colour bars
+FIELD_UNITS = {"speed": "m/s", "velocity": "m/s", "density": "kg/m^3", "pressure": "Pa",
+               "temperature": "K", "enthalpy": "J/kg", "kinematic_viscosity": "m^2/s",
+               "rest_density": "kg/m^3"}
+
+
+def field_label(field_name: str) -> str:
+    """A colour bar's label: the field and its unit (``pressure [Pa]``)."""
+    unit = FIELD_UNITS.get(field_name)
+    return f"{field_name} [{unit}]" if unit else field_name
+
+
 def category_color(index: int, palette=None) -> str:
     """The colour of category (material) ``index``: the scene's material ``color`` where given
     (``palette``: the materials' list of [r, g, b] or None entries), else a categorical one."""
@@ -167,7 +179,7 @@ def picture_figure(
         vmin, vmax = float(finite.min()), float(finite.max())
     else:
         vmin, vmax = 0.0, 1.0
-    if vmin == vmax:
+    if vmax - vmin <= 1e-9 * max(abs(vmin), abs(vmax)):  # constant up to round-off
         vmin, vmax = vmin - 0.5, vmax + 0.5
     colormap: str | ListedColormap = cmap
     norm: Normalize = Normalize(vmin=vmin, vmax=vmax)
@@ -203,7 +215,10 @@ def picture_figure(
         bar = fig.colorbar(sc, ax=ax, label=field_name, ticks=np.arange(len(categories)))
         bar.ax.set_yticklabels([str(c) for c in categories])
     elif sc is not None:
-        fig.colorbar(sc, ax=ax, label=field_name)
+        bar = fig.colorbar(sc, ax=ax, label=field_label(field_name))
+        formatter = bar.ax.yaxis.get_major_formatter()
+        if hasattr(formatter, "set_useOffset"):  # plain numbers, no "1e-10+4e2" offset
+            formatter.set_useOffset(False)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal", adjustable="box")

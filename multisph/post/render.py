@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from multisph.io._atomic import atomic_open, atomic_path
-from multisph.post.picture import category_color, picture_figure
+from multisph.post.picture import category_color, field_label, picture_figure
 from multisph.post.results import Frame, ResultsError, RunFrames, field_values, load_run
 
 __all__ = ["RenderError", "RenderResult", "frame_image", "probe_pyvista", "render_run", "save_png"]
@@ -265,7 +265,7 @@ class _PyvistaFrames:
         try:
             plotter.set_background("white")
             palette = material_palette(self.run)
-            bar = {"title": self.field_name, "color": "black", "vertical": True,
+            bar = {"title": field_label(self.field_name), "color": "black", "vertical": True,
                    "position_x": 0.86, "position_y": 0.15, "height": 0.7, "width": 0.06}
             if self.categories is not None:
                 k = len(self.categories)

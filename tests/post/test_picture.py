@@ -56,3 +56,20 @@ def test_picture_degenerate_inputs(tmp_path: Path) -> None:
             tmp_path / "bad.png", np.zeros((3, 2)), np.zeros(2), field_name="p", title="bad"
         )
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_colour_bars_carry_the_unit_and_plain_numbers_for_a_nearly_constant_field():
+    """A temperature of 400 K with round-off noise: the bar reads 400 [K], not an offset
+    "1e-10+4e2", and its range opens to +-0.5 K."""
+    from multisph.post.picture import picture_figure
+
+    rng = np.random.default_rng(0)
+    points = rng.uniform(0.0, 1.0, (50, 2))
+    values = 400.0 + 1e-10 * rng.standard_normal(50)
+    fig = picture_figure(points, values, field_name="temperature", title="t")
+    bar_axes = fig.axes[-1]
+    fig.canvas.draw()
+    assert bar_axes.get_ylabel() == "temperature [K]"
+    assert bar_axes.yaxis.get_offset_text().get_text() == ""
+    low, high = bar_axes.get_ylim()
+    assert low == pytest.approx(399.5) and high == pytest.approx(400.5)
