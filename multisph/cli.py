@@ -25,6 +25,7 @@ from multisph.runner import (
     lattice_neighbors,
     run_scene,
 )
+from multisph.running.notice import note
 from multisph.scene import Scene, SceneError
 from multisph.simulation import BlowUpError
 
@@ -169,8 +170,8 @@ def _scene_options(command) -> None:
 
 def _load_scene(args) -> Scene:
     scene = Scene.from_toml(args.scene, args.settings, args.max_particles)
-    for note in scene.notes:
-        print(f"multisph: {note}", file=sys.stderr)
+    for line in scene.notes:
+        note(line)
     return scene
 
 
@@ -253,8 +254,8 @@ def describe(scene: Scene) -> list[str]:
 
 def _cmd_info(args) -> int:
     scene = _load_scene(args)
-    for note in scene.warnings():
-        print(f"multisph: warning: {note}", file=sys.stderr)
+    for warning in scene.warnings():
+        print(f"multisph: warning: {warning}", file=sys.stderr)
     print("\n".join(describe(scene)))
     return EXIT_OK
 
@@ -308,8 +309,8 @@ def _cmd_export(args) -> int:
 
     result = export_run(args.run_dir, args.fmt, args.out, every=args.every,
                         surface_format=args.surface_format)
-    for note in result.notes:
-        print(f"multisph: warning: {note}", file=sys.stderr)
+    for warning in result.notes:
+        print(f"multisph: warning: {warning}", file=sys.stderr)
     where = result.files[0].parent if result.files else args.out
     print(f"exported {len(result.files)} {args.fmt} file(s) to {where}")
     return EXIT_OK

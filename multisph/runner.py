@@ -52,6 +52,7 @@ from multisph.post.picture import write_picture
 from multisph.post.render import MIXED_FIELDS, mixed_colors
 from multisph.running.bodies import BodyOutput, keep_frames
 from multisph.running.errors import BlowUpRunError, RunError, RunInterrupted
+from multisph.running.notice import note
 from multisph.running.outdir import (
     _TEMPORARY,
     _check_writable,
@@ -80,6 +81,7 @@ __all__ = ["MAX_PAIR_TESTS", "MAX_STEPS", "BlowUpRunError", "Estimate", "RunErro
            "lattice_neighbors", "run_scene"]
 
 FRAME_PATTERN = re.compile(r"^frame_(\d+)\.vtp$")
+PLAIN_PROGRESS_S = 10.0  # a progress line this often when stderr is not a terminal
 LOG_COLUMNS = ("frame", "time", "step", "dt", "particles", "removed", "mean_density_error",
                "compression_percent", "max_speed", "mean_pressure_iterations",
                "mean_divergence_iterations", "unconverged_solves", "mean_viscosity_iterations",
@@ -214,8 +216,8 @@ class _Run:
                     p.unlink(missing_ok=True)
 
     def start_fresh(self, sim: Simulation) -> None:
-        for note in self.scene.warnings():
-            self.warn(note)
+        for warning in self.scene.warnings():
+            self.warn(warning)
         for line in sim.volume_maps.summary():  # on stdout: stderr holds warnings and errors
             tqdm.write(f"boundary {line}", file=sys.stdout)
         for line in sim.bodies.summary():
@@ -432,9 +434,17 @@ class _Run:
         sim = self.sim
         steps = 0
         wall_start = _time.perf_counter()
+        from multisph.running.notice import notice_if_slow
+
+        plain = self.progress and not sys.stderr.isatty()  # a log file: a line now and then
+        last_line = wall_start
         while sim.time < self.end_time - self.tol:
             try:
-                info = sim.step()
+                if steps == 0:  # the first step compiles the solver's kernels
+                    with notice_if_slow():
+                        info = sim.step()
+                else:
+                    info = sim.step()
             except BlowUpError as exc:
                 raise BlowUpRunError(f"{exc}; nothing after the last good state was written: "
                                      f"{self.last_good()}") from None
@@ -454,17 +464,24 @@ class _Run:
                 self.write_frame(on_schedule=True)
                 if (self.frame_index - 1) % self.checkpoint_every == 0:
                     self.write_checkpoint()
-            rate = steps / max(_time.perf_counter() - wall_start, 1e-9)
+            now = _time.perf_counter()
+            rate = steps / max(now - wall_start, 1e-9)
             bar.update(min(sim.time, self.end_time) - bar.n)
-            bar.set_postfix({
-                "step": sim.step_count,
-                "dt": f"{info['dt']:.2e}",
-                "iter p/d": f"{info.get('pressure_iterations', 0)}/"
-                            f"{info.get('divergence_iterations', 0)}",
-                "particles": sim.state.count,
-                "removed": sim.removed_count,
-                "steps/s": f"{rate:.3g}",
-            }, refresh=False)
+            # steps/s first: a narrow terminal cuts the bar's end
+            postfix = {"steps/s": f"{rate:.3g}", "step": sim.step_count,
+                       "dt": f"{info['dt']:.2e}",
+                       "iter p/d": f"{info.get('pressure_iterations', 0)}/"
+                                   f"{info.get('divergence_iterations', 0)}",
+                       "particles": sim.state.count}
+            if sim.removed_count:
+                postfix["removed"] = sim.removed_count
+            bar.set_postfix(postfix, refresh=False)
+            if plain and now - last_line >= PLAIN_PROGRESS_S:
+                last_line = now
+                done = min(sim.time, self.end_time) / self.end_time
+                left = (now - wall_start) * (1.0 - done) / max(done, 1e-12)
+                note(f"t = {sim.time:.4g} of {self.end_time:.4g} s ({100 * done:.0f} %), step "
+                     f"{sim.step_count}, {rate:.3g} steps/s, about {left:.0f} s left")
         return steps
 
     def finish(self) -> None:

@@ -558,7 +558,7 @@ def test_max_particles_coarsens_a_scene_to_fit_and_says_so(tmp_path, capsys):
     assert code == 0, err
     count = int(out.split("fluid particles: ")[1].split()[0])
     assert 0 < count <= 40
-    assert "multisph: --max-particles 40: particle_radius 0.005 ->" in err
+    assert "multisph: note: --max-particles 40: particle_radius 0.005 ->" in err
 
 
 def test_overlapping_fluid_blocks_are_refused_with_both_blocks_and_the_fix(tmp_path, capsys):
@@ -579,3 +579,24 @@ def test_overlapping_fluid_blocks_are_refused_with_both_blocks_and_the_fix(tmp_p
 
     code, _, err = run_cli(capsys, "info", write_scene(tmp_path, painted))
     assert code == 0, err
+
+
+def test_a_slow_start_says_why_and_a_log_gets_progress_lines(tmp_path, capsys, monkeypatch):
+    """Kernels compile on first use without a word; a block still running after the notice's
+    delay prints a note. With stderr not a terminal (a log file) the run prints a progress
+    line now and then instead of a bar; the fuzzer's contract allows these notes."""
+    import time
+
+    from multisph.running.notice import notice_if_slow
+
+    with notice_if_slow("compiling", after=0.01):
+        time.sleep(0.2)
+    assert "multisph: note: compiling" in capsys.readouterr().err
+    with notice_if_slow("quick", after=5.0):
+        pass
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(runner, "PLAIN_PROGRESS_S", 0.0)
+    runner.run_scene(Scene.from_toml(write_scene(tmp_path)), tmp_path / "out", progress=True)
+    lines = [line for line in capsys.readouterr().err.splitlines()
+             if line.startswith("multisph: note: t = ")]
+    assert lines and "steps/s" in lines[-1] and "s left" in lines[-1]

@@ -84,8 +84,11 @@ def build_simulation(scene: Scene, end_time: float | None = None,
     ``end_time`` (default: the scene's)."""
     end_time = scene.settings["simulation"]["end_time"] if end_time is None else end_time
     check_resources(scene, end_time)
+    from multisph.running.notice import notice_if_slow
+
     try:
-        sim = Simulation(scene)
+        with notice_if_slow():  # the set-up's kernels compile on first use
+            sim = Simulation(scene)
     except SceneError:
         raise
     except (ValueError, OSError) as exc:

@@ -5,7 +5,8 @@ negative or non-finite number, a vector of the wrong length, an unknown key or v
 deleted required key, a hostile string, a mesh file of junk, non-UTF-8 bytes...), writes it,
 and calls :func:`multisph.cli.main` in-process with ``info`` (and, for some, ``run``). The CLI
 may accept the scene or refuse it, but only as it promises: exit status 0, 1, 2 or 3, stderr
-of ``multisph: warning:`` lines and at most one ``multisph: error:`` line that names a key
+of ``multisph: note:`` and ``multisph: warning:`` lines and at most one ``multisph: error:``
+line that names a key
 (or a line of the file), within a time bound, writing nothing outside the output folder.
 
 >>> problems = fuzz(seed=1, count=50, run_count=2)   # doctest: +SKIP
@@ -318,9 +319,11 @@ def _check_answer(code: int, err: str, scene: Path) -> str | None:
     lines = err.splitlines()
     errors = [line for line in lines if line.startswith("multisph: error: ")]
     others = [line for line in lines if not line.startswith(("multisph: error: ",
-                                                              "multisph: warning: "))]
+                                                              "multisph: warning: ",
+                                                              "multisph: note: "))]
     if others:
-        return f"stderr line that is neither a warning nor an error: {others[0][:120]!r}"
+        return (f"stderr line that is neither a note, a warning nor an error: "
+                f"{others[0][:120]!r}")
     if code == 0 and errors:
         return "exit status 0 with an error line"
     if code != 0 and len(errors) != 1:
