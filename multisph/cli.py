@@ -141,6 +141,16 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--field", metavar="NAME",
                         help="point field of the frame pictures (default: the scene's "
                              "picture_field)")
+    view = commands.add_parser(
+        "view", help="look at a run in the browser (an interactive 2D/3D viewer)",
+        description="Serve an interactive viewer of RUN_DIR on 127.0.0.1 and open it in the "
+                    "browser: frames, fields, materials, boundary; new frames of a running "
+                    "run appear.")
+    view.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's output folder")
+    view.add_argument("--port", type=int, default=0, help="port (default: a free one)")
+    view.add_argument("--no-browser", action="store_true", help="print the address only")
+    view.add_argument("--max-points", metavar="N", type=int, default=200_000,
+                      help="particles drawn per frame (every n-th beyond, and the page says so)")
     validate = commands.add_parser(
         "validate", help="run the physics validation cases and write their report",
         description="Every physics case at full size (or coarse with --quick) against its "
@@ -331,6 +341,28 @@ def _cmd_render(args) -> int:
     return EXIT_OK
 
 
+def _cmd_view(args) -> int:
+    from multisph.post.viewer import make_server
+
+    if args.max_points < 1:
+        raise _UsageError("--max-points: give a number of at least 1")
+    server = make_server(args.run_dir, port=args.port, max_points=args.max_points)
+    host, port = server.server_address[:2]
+    address = f"http://{host}:{port}/"
+    print(f"viewer of {args.run_dir} at {address} (Ctrl-C to stop)", flush=True)
+    if not args.no_browser:
+        import webbrowser
+
+        webbrowser.open(address)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:  # the way to stop it
+        pass
+    finally:
+        server.server_close()
+    return EXIT_OK
+
+
 def _cmd_validate(args) -> int:
     from multisph.validation import load_cases, run_validation
 
@@ -366,7 +398,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return exc.code if isinstance(exc.code, int) else EXIT_OK
     commands = {"run": _cmd_run, "info": _cmd_info, "render": _cmd_render,
-                "export": _cmd_export, "report": _cmd_report, "validate": _cmd_validate}
+                "export": _cmd_export, "report": _cmd_report, "view": _cmd_view,
+                "validate": _cmd_validate}
     if args.command is None:
         return _fail(f"choose a command: {', '.join(commands)} (see 'multisph --help')",
                      EXIT_USAGE)
