@@ -20,7 +20,11 @@ over the plane at d), tabulated once); between the nodes all are interpolated by
 convolution (Catmull-Rom, Keys 1981; C1, third-order) and Psi = F(phi) + R,
 grad Psi = F'(phi) grad phi + G. A flat wall is so represented to the ray quadrature's
 accuracy at any grid spacing (``h / cells``), and only edges, corners and curvature are
-interpolated.
+interpolated. Where grad phi turns by more than ``KINK`` within a stencil the nodes' whole
+fields are interpolated instead (the residuals jump there); a cell whose whole stencil lies on
+one plane is marked flat and read from its corners alone (multilinear phi is exact there). The
+queries add the lattice's correction C(phi) = F_L - F (:func:`lattice_correction`), so that a
+block of the fluid's lattice on a flat map wall starts at rest density.
 
 The fluid sees a map through one **virtual boundary particle** per fluid particle i and map,
 made every neighbour search where Psi(x_i) > 0: it sits on the line through x_i along
