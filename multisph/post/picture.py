@@ -29,6 +29,20 @@ FIELD_UNITS = {"speed": "m/s", "velocity": "m/s", "density": "kg/m^3", "pressure
                "rest_density": "kg/m^3"}
 
 
+_OBSTACLE_RGBA = (0.35, 0.35, 0.35, 1.0)  # obstacles among the fluid, darker than the walls
+
+
+def _walls_and_obstacles(boundary: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A 3D boundary's points split into the walls (within 3 % of the extent of the boundary's
+    bounding box faces: a container) and the obstacles inside; a 2D boundary is all walls."""
+    if boundary.shape[0] == 0 or boundary.shape[1] != 3:
+        return boundary, boundary[:0]
+    lo, hi = boundary.min(axis=0), boundary.max(axis=0)
+    margin = 0.03 * float(np.max(hi - lo))
+    wall = np.any((boundary - lo < margin) | (hi - boundary < margin), axis=1)
+    return boundary[wall], boundary[~wall]
+
+
 def field_label(field_name: str) -> str:
     """A colour bar's label: the field and its unit (``pressure [Pa]``)."""
     unit = FIELD_UNITS.get(field_name)
@@ -191,9 +205,33 @@ def picture_figure(
     fig = Figure(figsize=_FIG_SIZE, dpi=_DPI)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    if bnd.shape[0]:
-        ax.scatter(bnd[:, 0], bnd[:, 1], s=size, c="0.6", marker="o", linewidths=0)
-    if colors is not None:
+    walls, obstacles = _walls_and_obstacles(bnd)
+    if walls.shape[0]:
+        ax.scatter(walls[:, 0], walls[:, 1], s=size, c="0.6", marker="o", linewidths=0)
+    if obstacles.shape[0]:
+        # obstacles inside the fluid: drawn with the fluid, far to near, so that the fluid in
+        # front hides them and they hide the fluid behind
+        from matplotlib import colormaps
+        from matplotlib.cm import ScalarMappable
+
+        mapped = colormaps[colormap] if isinstance(colormap, str) else colormap
+        rgba = (np.column_stack([colors, np.ones(len(colors))]) if colors is not None
+                else mapped(norm(vals)))
+        xyz = np.concatenate([pts, obstacles])
+        rgb = np.concatenate([rgba, np.tile(_OBSTACLE_RGBA, (len(obstacles), 1))])
+        order = np.argsort(xyz[:, 2], kind="stable")
+        ax.scatter(xyz[order, 0], xyz[order, 1], s=size, c=rgb[order], marker="o",
+                   linewidths=0)
+        sc = None
+        if colors is None:
+            sc = ScalarMappable(norm=norm, cmap=mapped)
+            sc.set_array(np.asarray([]))
+        else:
+            for i, name in enumerate(categories or []):
+                ax.scatter([], [], s=40, c=[category_color(i, palette)], label=name)
+            if categories:
+                ax.legend(title=field_name, loc="upper right", fontsize="small")
+    elif colors is not None:
         ax.scatter(pts[:, 0], pts[:, 1], s=size, c=colors, marker="o", linewidths=0)
         for i, name in enumerate(categories or []):
             ax.scatter([], [], s=40, c=[category_color(i, palette)], label=name)

@@ -73,3 +73,24 @@ def test_colour_bars_carry_the_unit_and_plain_numbers_for_a_nearly_constant_fiel
     assert bar_axes.yaxis.get_offset_text().get_text() == ""
     low, high = bar_axes.get_ylim()
     assert low == pytest.approx(399.5) and high == pytest.approx(400.5)
+
+
+def test_a_3d_projection_draws_an_obstacle_in_front_of_the_fluid_behind_it():
+    """Without pyvista, 3D pictures project along z: an obstacle inside the tank (not its
+    walls) is drawn in depth order with the fluid, so fluid behind it does not cover it (all
+    fluid after all boundary points hid the dam break's sphere)."""
+    from multisph.post.picture import picture_figure
+
+    axis = np.linspace(0.0, 1.0, 11)
+    walls = np.array([[x, y, z] for x in axis for y in axis for z in (0.0, 1.0)])
+    u, v = np.meshgrid(np.linspace(0, np.pi, 12), np.linspace(0, 2 * np.pi, 24))
+    sphere = np.stack([0.5 + 0.2 * np.sin(u) * np.cos(v), 0.5 + 0.2 * np.sin(u) * np.sin(v),
+                       0.6 + 0.2 * np.cos(u)], axis=-1).reshape(-1, 3)
+    grid = np.linspace(0.05, 0.95, 19)
+    fluid = np.array([[x, y, z] for x in grid for y in grid for z in (0.1, 0.2)])  # behind
+    fig = picture_figure(fluid, fluid[:, 0], field_name="speed", title="t",
+                         boundary_points=np.concatenate([walls, sphere]))
+    fig.canvas.draw()
+    rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(int)
+    obstacle = np.all(np.abs(rgb - 89) <= 3, axis=-1)
+    assert obstacle.sum() > 500
