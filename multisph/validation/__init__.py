@@ -48,9 +48,9 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
         raise KeyError(f"unknown validation case(s) {', '.join(map(repr, unknown))}: "
                        f"allowed are {', '.join(cases)}")
     chosen = [cases[n] for n in (names or list(cases))]
-    started = _dt.datetime.now()
     entries = []
     for spec in chosen:
+        started = _dt.datetime.now()  # each case's own time stamp in the report
         echo(f"validate: {spec.name} ({spec.title}), about "
              f"{(spec.quick_seconds if quick else spec.expected_seconds) / 60:.0f} min ...")
         start = time.perf_counter()

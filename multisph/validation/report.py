@@ -87,8 +87,9 @@ def _load(path: Path) -> dict:
 def write_report(entries: list[tuple[Case, CaseResult, float]], out: str | Path, *,
                  quick: bool, started: _dt.datetime, order: list[str]) -> dict[str, Path]:
     """Write the cases' plots and merge their figures into ``out``'s results.json (cases not in
-    ``entries`` are kept), then write report.md and report.html from it. ``order``: the
-    registry's case order. Returns the files by kind."""
+    ``entries`` are kept), then write report.md and report.html from it. ``started``: when the
+    cases of ``entries`` started (their time stamp); ``order``: the registry's case order.
+    Returns the files by kind."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"markdown": out / "report.md", "html": out / "report.html",

@@ -106,3 +106,21 @@ def test_figure_limits():
     assert Figure("x", 2.0).passed is None
     with pytest.raises(ValueError):
         Figure("x", 1.0, 1.0, "~")
+
+
+def test_each_case_gets_its_own_time_stamp(fake_cases, tmp_path, monkeypatch):
+    """The cases of one run are stamped when each of them started, not all at the run's
+    start (a long run's last case would read hours early)."""
+    from multisph import validation
+    from multisph.validation import report
+
+    stamps = []
+    original = report.write_report
+
+    def recording(entries, out, *, quick, started, order):
+        stamps.append(started)
+        return original(entries, out, quick=quick, started=started, order=order)
+
+    monkeypatch.setattr(report, "write_report", recording)
+    validation.run_validation(["good", "bad"], tmp_path, quick=True)
+    assert len(stamps) == 2 and stamps[0] is not stamps[1] and stamps[1] >= stamps[0]
