@@ -9,6 +9,9 @@ file so that the page works offline) and the run's data as JSON:
                               the frames of a run still going appear
     /api/frame?i=K&field=F    frame K's positions, the values of field F, the materials and the
                               boundary (every n-th particle beyond the limit, and it says so)
+    /api/surface?i=K          frame K's liquid surfaces where ``multisph export --format
+                              surface`` wrote them (``RUN_DIR/export/surface``): one triangle
+                              mesh per material
 
 The page plays the frames (a slider, play / pause), colours them by any point field with a
 colour bar and a range, shows or hides materials and the boundary, sets the particle size, and
@@ -49,8 +52,10 @@ def run_summary(run_dir: Path, max_points: int = MAX_POINTS) -> dict:
         fields = available_fields(data)
     names = run.material_names
     palette = material_palette(run)
+    surfaces = run_dir / "export" / "surface"
     return {"name": run.name, "dim": run.dim, "frames": frames, "fields": fields,
             "radius": run.particle_radius,
+            "surfaces": surfaces.is_dir() and any(surfaces.glob("frame_*")),
             "materials": names,
             "colors": [to_hex(category_color(i, palette)) for i in range(max(len(names), 1))],
             "max_points": max_points}
@@ -82,6 +87,30 @@ def frame_data(run_dir: Path, position: int, field_name: str,
             "boundary": np.round(boundary[::b_stride], 6).ravel().tolist()}
 
 
+def surface_data(run_dir: Path, position: int) -> dict:
+    """What /api/surface answers: the meshes of the frame at ``position`` (none if it has no
+    exported surface), each with its material's name as the file names it."""
+    import trimesh
+
+    run = load_run(run_dir)
+    if not run.frames:
+        return {"meshes": []}
+    frame = run.frames[min(max(position, 0), len(run.frames) - 1)]
+    meshes = []
+    prefix = f"frame_{frame.index:05d}_"
+    for path in sorted((run_dir / "export" / "surface").glob(prefix + "*")):
+        if path.suffix not in (".obj", ".ply"):
+            continue
+        try:
+            mesh = trimesh.load(path, force="mesh", process=False)
+        except (OSError, ValueError) as exc:
+            raise ResultsError(f"cannot read the surface {path}: {exc}") from None
+        meshes.append({"material": path.stem[len(prefix):],
+                       "vertices": np.round(np.asarray(mesh.vertices), 6).ravel().tolist(),
+                       "faces": np.asarray(mesh.faces, dtype=np.int64).ravel().tolist()})
+    return {"index": frame.index, "meshes": meshes}
+
+
 class _Handler(BaseHTTPRequestHandler):
     run_dir: Path
     max_points: int
@@ -110,6 +139,8 @@ class _Handler(BaseHTTPRequestHandler):
                 position = int(query.get("i", ["0"])[0])
                 field_name = query.get("field", ["speed"])[0]
                 self._json(frame_data(self.run_dir, position, field_name, self.max_points))
+            elif url.path == "/api/surface":
+                self._json(surface_data(self.run_dir, int(query.get("i", ["0"])[0])))
             else:
                 name = "index.html" if url.path in ("/", "/index.html") else url.path.lstrip("/")
                 path = (STATIC / name).resolve()
@@ -144,4 +175,5 @@ def serve_in_background(run_dir: str | Path, **options) -> tuple[ThreadingHTTPSe
     return server, f"http://{host}:{port}/"
 
 
-__all__ = ["MAX_POINTS", "frame_data", "make_server", "run_summary", "serve_in_background"]
+__all__ = ["MAX_POINTS", "frame_data", "make_server", "run_summary", "serve_in_background",
+           "surface_data"]

@@ -172,3 +172,29 @@ def test_the_viewer_page_draws_plays_and_recolours_in_a_real_browser(run_2d: Pat
         finally:
             tools.close()
             server.shutdown()
+
+
+def test_the_viewer_serves_the_exported_liquid_surfaces(run_3d: Path, tmp_path: Path) -> None:
+    """After ``export --format surface`` (into RUN_DIR/export) the viewer offers the frame's
+    surfaces, one mesh per material, as the files hold them."""
+    import shutil as _shutil
+
+    import trimesh
+
+    from multisph.post.export import export_run
+    from multisph.post.viewer import surface_data
+
+    run = tmp_path / "run"
+    _shutil.copytree(run_3d, run)
+    result = export_run(run, "surface", every=1000)
+    server, address = serve_in_background(run)
+    try:
+        assert get(address + "api/run")["surfaces"] is True
+        data = get(address + "api/surface?i=0")
+        assert data["meshes"] and data == surface_data(run, 0)
+        mesh = trimesh.load(result.files[0], force="mesh", process=False)
+        first = data["meshes"][0]
+        assert len(first["faces"]) == 3 * len(mesh.faces) and first["material"] in result.files[
+            0].name
+    finally:
+        server.shutdown()

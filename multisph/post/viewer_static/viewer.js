@@ -6,7 +6,7 @@
   "use strict";
   var state = window.viewerState = {
     loaded: false, frame: 0, field: null, frames: 0, shown: 0, count: 0, stride: 1,
-    draws: 0, colorSum: 0, errors: [], range: [0, 1]
+    draws: 0, colorSum: 0, errors: [], range: [0, 1], surfaces: 0
   };
   window.addEventListener("error", function (e) { state.errors.push(String(e.message)); });
 
@@ -43,6 +43,12 @@
   var walls = new THREE.Points(new THREE.BufferGeometry(),
     new THREE.PointsMaterial({ size: 1, color: 0x999999, map: sprite, alphaTest: 0.5 }));
   scene.add(walls); scene.add(fluid);
+  var surfaces = new THREE.Group();  // the exported liquid surfaces of the frame (3D)
+  scene.add(surfaces);
+  scene.add(new THREE.AmbientLight(0xffffff, 0.55));
+  var sun = new THREE.DirectionalLight(0xffffff, 0.6);
+  sun.position.set(1, 2, 1.5);
+  scene.add(sun);
   var view = { centre: new THREE.Vector3(), radius: 1, theta: 0.6, phi: 1.1, zoom: 1 };
 
   function setStatus(text) { $("status").textContent = text; }
@@ -148,6 +154,30 @@
     draw();
   }
 
+  function loadSurfaces(position) {
+    if (!summary.surfaces) return Promise.resolve();
+    return fetch("api/surface?i=" + position).then(function (r) { return r.json(); })
+      .then(function (d) {
+        if (d.error) { state.errors.push(d.error); return; }
+        while (surfaces.children.length) {
+          var old = surfaces.children.pop(); old.geometry.dispose();
+        }
+        d.meshes.forEach(function (m) {
+          var g = new THREE.BufferGeometry();
+          g.addAttribute("position", new THREE.BufferAttribute(new Float32Array(m.vertices), 3));
+          g.setIndex(m.faces);
+          g.computeVertexNormals();
+          var k = summary.materials.indexOf(m.material);
+          var colour = summary.colors[k >= 0 ? k : 0];
+          surfaces.add(new THREE.Mesh(g, new THREE.MeshLambertMaterial(
+            { color: colour, transparent: true, opacity: 0.6, side: THREE.DoubleSide })));
+        });
+        state.surfaces = d.meshes.length;
+        surfaces.visible = $("surface").checked;
+        draw();
+      });
+  }
+
   function load(position, autoRange) {
     if (loading) return Promise.resolve();
     loading = true;
@@ -166,6 +196,7 @@
                 " particles" + (d.stride > 1 ? " (every " + d.stride + "th shown: " +
                 d.shown + ")" : ""));
       fill();
+      loadSurfaces(position);
       state.loaded = true;
     }).catch(function (e) { loading = false; setStatus(String(e)); state.errors.push(String(e)); });
   }
@@ -217,6 +248,7 @@
       l.appendChild(swatch); l.appendChild(document.createTextNode(name));
       $("materials").appendChild(l);
     });
+    if (s.surfaces) $("surfacerow").style.display = "block";
     $("frame").max = Math.max(state.frames - 1, 0);
     var first = Math.min(parseInt(params.get("frame") || "0", 10) || 0, state.frames - 1);
     $("frame").value = Math.max(first, 0);
@@ -237,6 +269,7 @@
   $("auto").addEventListener("click", function () { load(state.frame, true); });
   $("size").addEventListener("input", function () { pointSizes(); draw(); });
   $("boundary").addEventListener("change", function () { walls.visible = this.checked; draw(); });
+  $("surface").addEventListener("change", function () { surfaces.visible = this.checked; draw(); });
   $("play").addEventListener("click", function () {
     if (playing) { window.clearInterval(playing); playing = null; this.textContent = "play"; return; }
     this.textContent = "pause";
