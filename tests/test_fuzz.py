@@ -63,3 +63,19 @@ def test_the_pair_check_reports_a_failing_pair(monkeypatch):
     monkeypatch.setattr(XSPH, "correct_velocity", broken)
     problems, _, _ = pairs.check_pairs(steps=1, pairs=[("xsph", "heat")])
     assert problems == ["xsph + heat: ZeroDivisionError: float division by zero"]
+
+
+def test_the_fuzzers_time_bound_follows_the_machines_load(tmp_path, monkeypatch):
+    """On a loaded machine every call is slower: the bound of a mutation is at least
+    LOAD_MARGIN times the slowest unmutated scene's info (measured in the warm-up)."""
+    bounds = []
+    monkeypatch.setattr(fuzzer, "_warm_up", lambda bases, folder, run: ([], 2.0))
+
+    def call(argv, bound):
+        bounds.append(bound)
+        return 2, "", "", None
+
+    monkeypatch.setattr(fuzzer, "_call", call)
+    monkeypatch.setattr(fuzzer, "_check_answer", lambda code, err, scene: None)
+    fuzzer.fuzz(seed=1, count=3, workdir=tmp_path, time_bound=30.0)
+    assert bounds and min(bounds) == fuzzer.LOAD_MARGIN * 2.0

@@ -43,6 +43,9 @@ _SMALL_SCENE = 1000
 _NAMES_A_KEY = re.compile(r"\[{1,2}\w+\]{1,2}|\b\w+ = |\bline \d+|\bsection\b|--\w+|"
                           r"\b\w+ is missing")
 _EXIT_CODES = (0, 1, 2, 3)
+# a mutation may take this many times the slowest unmutated scene's info before it counts as a
+# hang (the bound follows the machine's load)
+LOAD_MARGIN = 30.0
 
 _WEIRD_NUMBERS = (0, -1, 1, 2, 3, -0.0, 1e-300, -1e-300, 1e300, -1e300, 1e-30, 1e30, 1e7, 1e-7,
                   1e5, -1e5, 2**31, 2**63 - 1, -(2**63), float("nan"), float("inf"),
@@ -337,25 +340,31 @@ def _check_answer(code: int, err: str, scene: Path) -> str | None:
     return None
 
 
-def _warm_up(bases, folder: Path, run: bool) -> list[str]:
+def _warm_up(bases, folder: Path, run: bool) -> tuple[list[str], float]:
     """``info`` of every unmutated base scene (and one short run): the first call of each
     compiled function loads it from Numba's cache (or compiles it), which is not the
-    mutation's time. Problems here are problems of the examples themselves."""
+    mutation's time. Problems here are problems of the examples themselves. Also returns the
+    longest second ``info`` of a base scene (compiled by then): this machine's speed now."""
     folder.mkdir(parents=True, exist_ok=True)
     problems = []
+    slowest = 0.0
     for name, data in bases:
         scene = folder / f"{name}.toml"
         scene.write_text(to_toml(data), encoding="utf-8")
         code, _, err, problem = _call(["info", str(scene)], 600.0)
         if problem or code != 0:
             problems.append(f"warm-up {name}: {problem or err.strip()[:300]}")
+            continue
+        start = time.perf_counter()
+        _call(["info", str(scene)], 600.0)
+        slowest = max(slowest, time.perf_counter() - start)
     if run and bases:
         name, _ = bases[0]
         code, _, err, problem = _call(["run", str(folder / f"{name}.toml"), "--until", "0.002",
                                        "--no-progress", "--out", str(folder / "out")], 600.0)
         if problem or code != 0:
             problems.append(f"warm-up run {name}: {problem or err.strip()[:300]}")
-    return problems
+    return problems, slowest
 
 
 def fuzz(seed: int, count: int, run_count: int = 0, workdir: str | Path | None = None,
@@ -365,7 +374,8 @@ def fuzz(seed: int, count: int, run_count: int = 0, workdir: str | Path | None =
     ``multisph run --until 0.002 --no-progress --out <folder>``.
 
     Returns the problems found, one line each (empty: none): a traceback escaping ``main``, no
-    answer within ``time_bound`` seconds, an unexpected exit status, stderr that is not
+    answer within ``time_bound`` seconds (or ``LOAD_MARGIN`` times the slowest unmutated
+    scene's, if longer: a loaded machine), an unexpected exit status, stderr that is not
     warning lines and one error line, a refusal (exit 2) that does not name the scene file and
     a key, a file written outside the run's output folder. ``workdir``: where the mutated scenes
     and runs go (default: a temporary folder, removed after). ``memory_limit``: the CLI is told
@@ -390,7 +400,10 @@ def fuzz(seed: int, count: int, run_count: int = 0, workdir: str | Path | None =
         workdir = Path(workdir)
         workdir.mkdir(parents=True, exist_ok=True)
         stack.callback(setattr, resources, "MEMORY_LIMIT", previous_limit)
-        problems += _warm_up(bases, workdir / f"warm_up_{seed}", run_count > 0)
+        found, slowest = _warm_up(bases, workdir / f"warm_up_{seed}", run_count > 0)
+        problems += found
+        # a loaded machine answers slower: the bound grows with the base scenes' own time
+        time_bound = max(time_bound, LOAD_MARGIN * slowest)
         runs = 0
         for index in range(count):
             name, base = bases[rng.randrange(len(bases))]
