@@ -367,9 +367,13 @@ def _cmd_validate(args) -> int:
     from multisph.validation import load_cases, run_validation
 
     if args.list_cases:
-        for spec in load_cases().values():
+        specs = list(load_cases().values())
+        for spec in specs:
             print(f"{spec.name:26s} {spec.title} (full about {spec.expected_seconds / 60:.1f} "
                   f"min, quick {spec.quick_seconds / 60:.1f} min)")
+        print(f"{'all':26s} {len(specs)} cases (full about "
+              f"{sum(s.expected_seconds for s in specs) / 60:.0f} min, quick about "
+              f"{sum(s.quick_seconds for s in specs) / 60:.0f} min)")
         return EXIT_OK
     if str(args.out) in ("", "."):
         raise _UsageError("--out: give a directory for the report")

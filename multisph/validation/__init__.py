@@ -9,6 +9,8 @@ and shorter; the figures here are the ones the README's validation table summari
 from __future__ import annotations
 
 import importlib
+import json
+from pathlib import Path
 
 from multisph.validation.case import CASES, Case, CaseResult, Figure, case
 
@@ -17,6 +19,32 @@ CASE_MODULES = ("hydrostatic", "poiseuille", "taylor_green", "dam_break", "tall_
                 "rest", "lock_exchange", "two_layer", "buoyancy", "drops", "couette", "viscous",
                 "diffusion", "phase_change", "mixture", "mixture_df", "bodies", "maps", "fuzz",
                 "pairs")
+
+
+# the committed report of the full-size runs (in a checkout of the project)
+FULL_RESULTS = Path(__file__).resolve().parents[2] / "docs" / "validation" / "results.json"
+
+
+def full_size_results(path: Path | None = None) -> dict[str, dict[str, bool]]:
+    """{case: {figure: passed}} of the committed full-size report; {} where there is none."""
+    path = FULL_RESULTS if path is None else path
+    try:
+        cases = json.loads(path.read_text(encoding="utf-8"))["cases"]
+    except (OSError, ValueError, KeyError):
+        return {}
+    return {name: {f["name"]: bool(f["passed"]) for f in entry.get("figures", [])
+                   if f.get("passed") is not None} for name, entry in cases.items()}
+
+
+def quick_miss_note(case_name: str, figure: str, full: dict[str, dict[str, bool]]) -> str:
+    """How a figure that missed at the quick size fares at full size, by the committed
+    report: passes there (the quick size's coarseness), misses there too (a known finding),
+    or not in it."""
+    passed = full.get(case_name, {}).get(figure)
+    if passed is None:
+        return ""
+    return (" (quick size only: passes at full size)" if passed
+            else " (misses at full size too: docs/limitations.md)")
 
 
 def load_cases() -> dict[str, Case]:
@@ -48,6 +76,7 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
         raise KeyError(f"unknown validation case(s) {', '.join(map(repr, unknown))}: "
                        f"allowed are {', '.join(cases)}")
     chosen = [cases[n] for n in (names or list(cases))]
+    full = full_size_results() if quick else {}
     entries = []
     for spec in chosen:
         started = _dt.datetime.now()  # each case's own time stamp in the report
@@ -67,6 +96,8 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
                              order=list(cases))
         judged = [f for f in result.figures if f.judged]
         failed = [f.name for f in judged if not f.passed]
+        if quick:  # say which misses the full-size runs meet (a quick size's coarseness)
+            failed = [name + quick_miss_note(spec.name, name, full) for name in failed]
         echo(f"validate: {spec.name}: {len(judged) - len(failed)} / {len(judged)} figures "
              f"pass in {seconds:.0f} s" + (f"; failed: {'; '.join(failed)}" if failed else ""))
     return {"paths": paths, "passed": all(r.passed for _, r, _ in entries)}

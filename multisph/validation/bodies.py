@@ -236,7 +236,7 @@ def pendulum_period(until: float = 3.0) -> tuple[float, float]:
       "Euler's equations: conservation of angular momentum and energy of a free top, the "
       "intermediate-axis instability; friction on an incline g (sin - mu cos); the period of a "
       "physical pendulum",
-      expected_seconds=20.0, quick_seconds=20.0)
+      expected_seconds=20.0, quick_seconds=5.0)
 def rigid_integrator(quick: bool) -> CaseResult:
     figures = []
     body = RigidBody(1.0, np.diag([1.0, 2.0, 3.0]), angular_velocity=[0.01, 1.0, 0.0])
@@ -276,7 +276,7 @@ def rigid_integrator(quick: bool) -> CaseResult:
 
 @case("archimedes", "Archimedes on a held body",
       "rho g V on a fully submerged body (Archimedes)", expected_seconds=240.0,
-      quick_seconds=60.0)
+      quick_seconds=5.0)
 def archimedes(quick: bool) -> CaseResult:
     figures = []
     sizes = (20,) if quick else (20, 40)
@@ -332,7 +332,7 @@ def floating_runs(runs, figures: list, representation: str = "particles",
 @case("floating_draft", "Floating boxes",
       "Archimedes: a body of relative density s floats with s of its height submerged; "
       "the metacentric stability of a floating square", expected_seconds=300.0,
-      quick_seconds=120.0)
+      quick_seconds=35.0)
 def floating_draft(quick: bool) -> CaseResult:
     figures = []
     runs = [(s, solver, "auto") for s in (0.25, 0.5, 0.75) for solver in ("dfsph", "wcsph")]
@@ -379,7 +379,7 @@ def floating_draft(quick: bool) -> CaseResult:
 
 @case("body_momentum", "Momentum and added mass of the coupling",
       "conservation of linear momentum; the added mass of a square cylinder, 1.19 rho a^2 "
-      "(Brennen 1982)", expected_seconds=60.0, quick_seconds=30.0)
+      "(Brennen 1982)", expected_seconds=60.0, quick_seconds=5.0)
 def body_momentum(quick: bool) -> CaseResult:
     figures = []
     for solver, viscosity, wall in (("dfsph", "none", "free_slip"),
@@ -422,7 +422,7 @@ def body_momentum(quick: bool) -> CaseResult:
 
 
 @case("contacts", "Contacts of bodies",
-      "a body at rest on a floor; Coulomb friction", expected_seconds=30.0, quick_seconds=30.0)
+      "a body at rest on a floor; Coulomb friction", expected_seconds=30.0, quick_seconds=5.0)
 def contacts(quick: bool) -> CaseResult:
     figures = []
     sim = block_scene(restitution=0.1)

@@ -84,7 +84,7 @@ def blob_velocity(sim: Simulation, t0: float, t1: float) -> float:
 
 @case("buoyancy", "Buoyant blobs (Stokes regime)",
       "Faxen 1946: drag of a cylinder between walls at low Reynolds number",
-      expected_seconds=160.0, quick_seconds=160.0)
+      expected_seconds=160.0, quick_seconds=10.0)
 def run_case(quick: bool) -> CaseResult:
     figures = []
     window = (0.3, 0.8)

@@ -162,7 +162,7 @@ def _plot(runs: dict):
 
 @case("dam_break", "Dam break against Martin & Moyce 1952",
       "Martin & Moyce 1952, Phil. Trans. R. Soc. A 244 (surge front of a 1 x 2 column)",
-      expected_seconds=60.0, quick_seconds=20.0)
+      expected_seconds=60.0, quick_seconds=5.0)
 def run_case(quick: bool) -> CaseResult:
     # (label, radius, max dt, solver): 25 and 50 particles across; the finer at 1 ms
     setups = [("DFSPH, 25 across", 0.005, 0.005, "dfsph"),

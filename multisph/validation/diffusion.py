@@ -281,7 +281,7 @@ def laplacian_bias(cells: int = 50) -> float:
 
 @case("heat_gaussian", "Heat: a Gaussian diffuses (1D heat kernel), convergence order",
       "Brookshaw 1985; Cleary & Monaghan 1999, J. Comput. Phys. 148", expected_seconds=15.0,
-      quick_seconds=3.0)
+      quick_seconds=5.0)
 def run_gaussian(quick: bool) -> CaseResult:
     lattices = (25, 50, 100) if quick else (25, 50, 100, 200, 400)
     errors = []
@@ -330,7 +330,7 @@ def run_gaussian(quick: bool) -> CaseResult:
 
 @case("heat_slabs", "Heat: two slabs between held walls, steady interface temperature",
       "Cleary & Monaghan 1999, J. Comput. Phys. 148 (harmonic-mean conductivity)",
-      expected_seconds=20.0, quick_seconds=3.0)
+      expected_seconds=20.0, quick_seconds=5.0)
 def run_slabs(quick: bool) -> CaseResult:
     cells = 5 if quick else 20
     figures = []
@@ -361,7 +361,7 @@ def run_slabs(quick: bool) -> CaseResult:
 
 @case("heat_contact", "Heat: two half-spaces in contact (erf profiles, contact temperature)",
       "Carslaw & Jaeger 1959, Conduction of Heat in Solids, section 2.15",
-      expected_seconds=5.0, quick_seconds=2.0)
+      expected_seconds=5.0, quick_seconds=5.0)
 def run_contact(quick: bool) -> CaseResult:
     cells = 100 if quick else 200
     steps = 20
@@ -392,7 +392,7 @@ def run_contact(quick: bool) -> CaseResult:
 @case("concentration_step", "Concentration: a step diffuses as erf, species conserved",
       "Crank 1975, The Mathematics of Diffusion, chapter 2 (extended initial distributions)",
       expected_seconds=5.0,
-      quick_seconds=2.0)
+      quick_seconds=5.0)
 def run_step(quick: bool) -> CaseResult:
     cells = 100 if quick else 200
     l2, drift, sim = concentration_step(cells, 2000.0, spacing=1.0 / cells)

@@ -128,7 +128,7 @@ def laplace_run(radius: float, sigma: float, rho_a: float = 1000.0, settle: floa
 
 
 @case("laplace", "Laplace pressure of a 2D drop (morris2000)",
-      "Laplace's law: dp = sigma / R in 2D", expected_seconds=600.0, quick_seconds=120.0)
+      "Laplace's law: dp = sigma / R in 2D", expected_seconds=600.0, quick_seconds=10.0)
 def run_case(quick: bool) -> CaseResult:
     setups = [(0.1, 1.0, 1000.0)] if quick else [(0.1, 1.0, 1000.0), (0.1, 2.0, 1000.0),
                                                  (0.2, 1.0, 2000.0)]

@@ -446,7 +446,7 @@ def fuzz(seed: int, count: int, run_count: int = 0, workdir: str | Path | None =
 
 @case("fuzz", "Scene fuzzing: malformed scenes are refused cleanly",
       "mutations of examples/*.toml through 'multisph info' and 'multisph run'",
-      expected_seconds=240.0, quick_seconds=30.0)
+      expected_seconds=240.0, quick_seconds=10.0)
 def run_case(quick: bool) -> CaseResult:
     count, runs = (300, 10) if quick else (3000, 100)
     start = time.perf_counter()

@@ -152,7 +152,7 @@ def _plot(runs: dict):
 
 
 @case("hydrostatic", "Hydrostatic tank", "hydrostatics: p(y) = rho0 g (H - y)",
-      expected_seconds=60.0, quick_seconds=20.0)
+      expected_seconds=60.0, quick_seconds=15.0)
 def run_case(quick: bool) -> CaseResult:
     runs, figures = {}, []
     for name in SOLVERS:

@@ -138,7 +138,7 @@ def run_lock(contrast: float, form: str, rows: int, settings: dict | None = None
 @case("lock_exchange", "Lock exchange: gravity currents at 10 %, 1 % and 0.1 % contrast",
       reference="Benjamin 1968 (Fr = 1/2); Shin, Dalziel & Linden 2004; Hartel, Meiburg & "
                 "Necker 2000 (0.41-0.47)",
-      expected_seconds=250.0, quick_seconds=15.0)
+      expected_seconds=250.0, quick_seconds=5.0)
 def run(quick: bool) -> CaseResult:
     rows = QUICK_ROWS if quick else ROWS
     contrasts = QUICK_CONTRASTS if quick else CONTRASTS

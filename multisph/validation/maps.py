@@ -98,7 +98,7 @@ def _plate(thick: float, until: float) -> int:
 
 @case("volume_map", "Volume maps",
       "exact half-space integrals (the spherical cap); rho g V on a tank's floor and a held "
-      "disc; Archimedes' draft of floating boxes", expected_seconds=600.0, quick_seconds=150.0)
+      "disc; Archimedes' draft of floating boxes", expected_seconds=600.0, quick_seconds=25.0)
 def volume_map(quick: bool) -> CaseResult:
     figures, plots = [], []
     # the fields beside a face, between the nodes of a 3D map (h / 3)

@@ -223,7 +223,7 @@ def run_diffusion(quick: bool) -> CaseResult:
 
 @case("mixture_unmixing", "Mixture model: a 50/50 mixture of immiscible phases separates",
       "Ren et al. 2014, ACM TOG 33(5) (slip drift term); t* = H / (tau (rho_1 - rho_2) g)",
-      expected_seconds=30.0, quick_seconds=8.0)
+      expected_seconds=30.0, quick_seconds=5.0)
 def run_unmixing_case(quick: bool) -> CaseResult:
     from multisph import Simulation
 
@@ -262,7 +262,7 @@ def run_unmixing_case(quick: bool) -> CaseResult:
 
 @case("mixture_groups", "Mixture model: miscibility groups (red + green miscible, blue not)",
       "Ren et al. 2014, ACM TOG 33(5) (miscible phases), the tutorial's fourth case",
-      expected_seconds=10.0, quick_seconds=3.0)
+      expected_seconds=10.0, quick_seconds=5.0)
 def run_groups(quick: bool) -> CaseResult:
     from multisph import Simulation
 

@@ -367,7 +367,7 @@ def capped_compression_ratio(radius: float, slip: float, end_time: float,
 
 
 @case("mixture_df_unmixing", "Divergence-free mixture: unmixing column",
-      "Jiang et al. 2020; Ren et al. 2014 (drift velocity)", 300.0, 60.0)
+      "Jiang et al. 2020; Ren et al. 2014 (drift velocity)", 300.0, 10.0)
 def unmixing_case(quick: bool) -> CaseResult:
     # r = 2.5 mm (4000 particles) blew up at t = 0.38 s, when the start-up's CFL speed ended and
     # dt rose from 0.5 to max_dt = 2 ms (the tall-column kick of docs/methods.md, time
@@ -424,7 +424,7 @@ def unmixing_case(quick: bool) -> CaseResult:
 
 
 @case("mixture_df_diffusion", "Divergence-free mixture: diffusion of a step",
-      "Ren et al. 2014, eq. 12 (Brownian drift); Fick's law", 60.0, 10.0)
+      "Ren et al. 2014, eq. 12 (Brownian drift); Fick's law", 60.0, 5.0)
 def diffusion_case(quick: bool) -> CaseResult:
     radius = 0.005 if quick else 0.0025
     out = run_diffusion(radius)
@@ -440,7 +440,7 @@ def diffusion_case(quick: bool) -> CaseResult:
 
 
 @case("mixture_df_rest", "Divergence-free mixture: at rest nothing moves",
-      "Jiang et al. 2020; Ren et al. 2014", 60.0, 10.0)
+      "Jiang et al. 2020; Ren et al. 2014", 60.0, 5.0)
 def rest_case(quick: bool) -> CaseResult:
     radius = 0.005 if quick else 0.0025
     layered = run_rest(layered_scene(radius), 1.0)
@@ -456,7 +456,7 @@ def rest_case(quick: bool) -> CaseResult:
 
 
 @case("mixture_df_groups", "Divergence-free mixture: miscibility groups",
-      "Ren et al. 2014 (miscible phases); the bands of mixture_groups on DFSPH", 60.0, 10.0)
+      "Ren et al. 2014 (miscible phases); the bands of mixture_groups on DFSPH", 60.0, 5.0)
 def groups_case(quick: bool) -> CaseResult:
     spacing = 0.005 if quick else 0.0025
     out = run_rest(groups_scene(spacing), 0.5)

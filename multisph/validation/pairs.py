@@ -145,7 +145,7 @@ def check_pairs(steps: int = 3, pairs=None) -> tuple[list[str], int, int]:
 
 @case("plugin_pairs", "Every pair of plug-in choices: refused by the scene check, or it runs",
       "the scene reference's promise: a combination the check accepts runs",
-      expected_seconds=120.0, quick_seconds=60.0)
+      expected_seconds=120.0, quick_seconds=10.0)
 def run_case(quick: bool) -> CaseResult:
     start = time.perf_counter()
     problems, accepted, refused = check_pairs(steps=3 if quick else 20)

@@ -312,7 +312,7 @@ def block_shape(sim) -> tuple[float, float]:
 
 @case("stefan", "Melting by the enthalpy method: the Neumann (Stefan) problem",
       "Carslaw & Jaeger 1959, section 11.2; Voller & Prakash 1987 (enthalpy method)",
-      expected_seconds=10.0, quick_seconds=4.0)
+      expected_seconds=10.0, quick_seconds=5.0)
 def run_stefan(quick: bool) -> CaseResult:
     cells, front = (30, 20.0) if quick else (60, 40.0)
     figures = []
@@ -346,7 +346,7 @@ def run_stefan(quick: bool) -> CaseResult:
 
 @case("latent_plateau", "Latent heat plateau under a constant heating power",
       "Alexiades & Solomon 1993, section 4.1 (enthalpy method)",
-      expected_seconds=2.0, quick_seconds=1.0)
+      expected_seconds=2.0, quick_seconds=5.0)
 def run_plateau(quick: bool) -> CaseResult:
     expected, left, rate, sim = plateau_run(cells=8 if quick else 16)
     _, left0, _, _ = plateau_run(cells=8, latent=0.0)
@@ -388,7 +388,7 @@ def lamp_cycle(heights: np.ndarray) -> tuple[int, float, float]:
 @case("lava_lamp", "Lava lamp: wax heated on a plate rises, cools in the lamp and sinks",
       "linear thermal expansion rho0(T) = rho0 (1 - beta (T - T_ref)) (Boussinesq-like); "
       "Newton cooling dT/dt = -lambda (T - T_amb)",
-      expected_seconds=70.0, quick_seconds=20.0)
+      expected_seconds=70.0, quick_seconds=30.0)
 def run_lava_lamp(quick: bool) -> CaseResult:
     columns, end = (12, 6.0) if quick else (LAMP_COLUMNS, LAMP_END)
     t, y, sim = _lamp_series(columns, end, LAMP_EXPANSION)
@@ -436,7 +436,7 @@ def run_lava_lamp(quick: bool) -> CaseResult:
 
 @case("melting_block", "A block melts on a hot plate (viscosity of the temperature)",
       "Keiser et al. 2005 (temperature-dependent viscosity); Weiler et al. 2018 (implicit)",
-      expected_seconds=30.0, quick_seconds=10.0)
+      expected_seconds=30.0, quick_seconds=5.0)
 def run_melting_block(quick: bool) -> CaseResult:
     from multisph import Scene, Simulation
 

@@ -78,7 +78,7 @@ def channel_errors(times=TIMES, **scene) -> tuple[dict, Simulation]:
 
 
 @case("poiseuille", "Poiseuille flow between plates", "Morris, Fox & Zhu 1997, eq. 23",
-      expected_seconds=30.0, quick_seconds=10.0)
+      expected_seconds=30.0, quick_seconds=5.0)
 def run_case(quick: bool) -> CaseResult:
     figures, plots = [], []
     from matplotlib.figure import Figure as MplFigure

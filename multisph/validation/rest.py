@@ -98,7 +98,7 @@ def run_at_rest(scene: Scene, end: float, settle: float) -> dict:
 
 @case("tanks_at_rest", "Tanks at rest: every solver, 20 to 80 rows deep, default time step",
       reference="hydrostatic rest (Batchelor 1967, sec. 1.4): no motion",
-      expected_seconds=1700.0, quick_seconds=15.0)
+      expected_seconds=1700.0, quick_seconds=5.0)
 def run_tanks(quick: bool) -> CaseResult:
     rows_list = QUICK_REST_ROWS if quick else REST_ROWS
     end = QUICK_REST_END if quick else REST_END
@@ -142,7 +142,7 @@ def run_tanks(quick: bool) -> CaseResult:
 
 @case("time_step_sweep", "Default time step over gravity, viscosity, resolution and fill",
       reference="hydrostatic rest; the run must not blow up",
-      expected_seconds=270.0, quick_seconds=10.0)
+      expected_seconds=270.0, quick_seconds=5.0)
 def run_sweep(quick: bool) -> CaseResult:
     if quick:
         combos = QUICK_SWEEP

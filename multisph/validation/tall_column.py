@@ -118,7 +118,7 @@ def _plot(runs: dict, references: dict):
 @case("tall_column", "Tall water column: default time step control",
       reference="Martin & Moyce 1952 geometry; CFL condition Koschier et al. 2019 eq. 17 "
                 "with the start-up speed 2 sqrt(g H) (Ritter 1892)",
-      expected_seconds=450.0, quick_seconds=10.0)
+      expected_seconds=450.0, quick_seconds=5.0)
 def run(quick: bool) -> CaseResult:
     resolutions = QUICK_RESOLUTIONS if quick else RESOLUTIONS
     # the plain CFL condition at max_dt = 0.5 ms, without the start-up speed

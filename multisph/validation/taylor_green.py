@@ -69,7 +69,7 @@ def decay(radius: float, end: float = 0.5, **changes) -> dict:
 
 
 @case("taylor_green", "Taylor-Green vortex, Re = 100", "Taylor & Green 1937 (analytic decay)",
-      expected_seconds=90.0, quick_seconds=30.0)
+      expected_seconds=90.0, quick_seconds=5.0)
 def run_case(quick: bool) -> CaseResult:
     radii = (1.0 / 128.0,) if quick else (1.0 / 128.0, 0.005)
     figures = []

@@ -323,7 +323,7 @@ VARIANTS = {
 def _register(name: str, solver: str, title: str, seconds: float) -> None:
     @case(name, f"Two-layer tank at rest, {title}, 1:2 to 1:1000",
           "hydrostatics of stacked fluids; Solenthaler & Pajarola 2008, section 3",
-          expected_seconds=seconds, quick_seconds=60.0)
+          expected_seconds=seconds, quick_seconds=20.0)
     def run_case(quick: bool) -> CaseResult:
         if quick:
             return _run_matrix({solver: (10,)}, 1.5)

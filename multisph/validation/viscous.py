@@ -124,7 +124,7 @@ def run_block(scene: Scene) -> dict:
 
 @case("implicit_viscosity", "Implicit viscosity: Poiseuille at 100-300x the explicit step, "
       "viscous block", "Weiler et al. 2018; Morris, Fox & Zhu 1997, eq. 23",
-      expected_seconds=600.0, quick_seconds=120.0)
+      expected_seconds=600.0, quick_seconds=5.0)
 def run(quick: bool) -> CaseResult:
     rows = 30 if quick else 40
     figures: list[Figure] = []

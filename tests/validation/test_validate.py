@@ -124,3 +124,20 @@ def test_each_case_gets_its_own_time_stamp(fake_cases, tmp_path, monkeypatch):
     monkeypatch.setattr(report, "write_report", recording)
     validation.run_validation(["good", "bad"], tmp_path, quick=True)
     assert len(stamps) == 2 and stamps[0] is not stamps[1] and stamps[1] >= stamps[0]
+
+
+def test_a_quick_run_says_which_misses_pass_at_full_size(fake_cases, tmp_path, monkeypatch):
+    from multisph import validation
+
+    full = tmp_path / "full.json"
+    full.write_text(json.dumps({"cases": {"bad": {"figures": [
+        {"name": "speed", "passed": True}]}}}), encoding="utf-8")
+    monkeypatch.setattr(validation, "FULL_RESULTS", full)
+    lines = []
+    validation.run_validation(["bad"], tmp_path / "out", quick=True, echo=lines.append)
+    assert any("failed: speed (quick size only: passes at full size)" in line for line in lines)
+    full.write_text(json.dumps({"cases": {"bad": {"figures": [
+        {"name": "speed", "passed": False}]}}}), encoding="utf-8")
+    lines.clear()
+    validation.run_validation(["bad"], tmp_path / "out", quick=True, echo=lines.append)
+    assert any("speed (misses at full size too" in line for line in lines)
