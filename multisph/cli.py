@@ -141,6 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--field", metavar="NAME",
                         help="point field of the frame pictures (default: the scene's "
                              "picture_field)")
+    report.add_argument("--viewer", action="store_true",
+                        help="embed the interactive viewer with some frames (a larger page)")
     view = commands.add_parser(
         "view", help="look at a run in the browser (an interactive 2D/3D viewer)",
         description="Serve an interactive viewer of RUN_DIR on 127.0.0.1 and open it in the "
@@ -329,7 +331,7 @@ def _cmd_export(args) -> int:
 def _cmd_report(args) -> int:
     from multisph.post.report import write_report
 
-    path = write_report(args.run_dir, args.out, field_name=args.field)
+    path = write_report(args.run_dir, args.out, field_name=args.field, viewer=args.viewer)
     print(f"wrote {path}")
     return EXIT_OK
 

@@ -162,8 +162,10 @@ def _summary(run: RunFrames, header: list[str], rows: list[list[float]]) -> list
 
 
 def write_report(run_dir: str | Path, out: str | Path | None = None,
-                 field_name: str | None = None) -> Path:
-    """Write the HTML report of the run in ``run_dir`` (default ``<run_dir>/report.html``)."""
+                 field_name: str | None = None, viewer: bool = False) -> Path:
+    """Write the HTML report of the run in ``run_dir`` (default ``<run_dir>/report.html``);
+    with ``viewer``, the interactive viewer of :mod:`multisph.post.viewer` embedded in it with
+    some frames of the run (a larger page with scripts; without it the page has none)."""
     run = load_run(run_dir)
     out = Path(out) if out is not None else run.run_dir / "report.html"
     if field_name is None:
@@ -220,6 +222,15 @@ def write_report(run_dir: str | Path, out: str | Path | None = None,
                      f"{frame.index}, t = {frame.time:.4g} s</figcaption></figure>")
     parts.append("</div>")
 
+    if viewer:
+        from multisph.post.viewer import EMBED_FRAMES, EMBED_POINTS, viewer_page
+
+        page = viewer_page(run.run_dir, field_name)
+        parts += ['<h2 id="viewer">Viewer</h2>',
+                  f'<p class="muted">{EMBED_FRAMES} frames, at most {EMBED_POINTS} particles '
+                  "each; <code>multisph view</code> shows every frame</p>",
+                  '<iframe title="viewer" style="width:100%;height:640px;border:1px solid #ccc"'
+                  f' srcdoc="{html.escape(page, quote=True)}"></iframe>']
     parts.append("<h2>Scene</h2>")
     if run.settings is not None:
         parts.append(f"<pre>{html.escape(json.dumps(run.settings, indent=2))}</pre>")

@@ -111,6 +111,45 @@ def surface_data(run_dir: Path, position: int) -> dict:
     return {"index": frame.index, "meshes": meshes}
 
 
+EMBED_FRAMES = 8  # frames a report's embedded viewer holds
+EMBED_POINTS = 20_000  # particles per frame there
+EMBED_FIELDS = ("speed", "pressure", "density", "material")
+
+
+def viewer_page(run_dir: str | Path, field_name: str | None = None, frames: int = EMBED_FRAMES,
+                max_points: int = EMBED_POINTS) -> str:
+    """The viewer as one self-contained HTML page with some of the run's data inside it (for
+    ``multisph report --viewer``): ``frames`` frames spread over the run, ``max_points``
+    particles each, the fields ``EMBED_FIELDS`` and ``field_name``; three.js and the page's
+    script inline."""
+    run_dir = Path(run_dir)
+    summary = run_summary(run_dir, max_points)
+    count = len(summary["frames"])
+    picks = sorted({round(i) for i in np.linspace(0, count - 1, min(frames, count))}) \
+        if count else []
+    fields = [f for f in dict.fromkeys([field_name, *EMBED_FIELDS]) if f in summary["fields"]]
+    embedded = []
+    for position in picks:
+        entry = None
+        for name in fields:
+            data = frame_data(run_dir, position, name, max_points)
+            if entry is None:
+                entry = {k: v for k, v in data.items() if k not in ("values", "range")}
+                entry["values"], entry["range"] = {}, {}
+            entry["values"][name], entry["range"][name] = data["values"], data["range"]
+        embedded.append(entry)
+    summary = {**summary, "fields": fields,
+               "frames": [summary["frames"][i] for i in picks], "surfaces": False}
+    payload = json.dumps({"run": summary, "frames": embedded}).replace("</", "<\\/")
+    page = (STATIC / "index.html").read_text(encoding="utf-8")
+    three = (STATIC / "three.min.js").read_text(encoding="utf-8")
+    script = (STATIC / "viewer.js").read_text(encoding="utf-8")
+    page = page.replace('<script src="three.min.js"></script>', f"<script>{three}</script>")
+    return page.replace('<script src="viewer.js"></script>',
+                        f"<script>window.MULTISPH_STATIC = {payload};</script>\n"
+                        f"<script>{script}</script>")
+
+
 class _Handler(BaseHTTPRequestHandler):
     run_dir: Path
     max_points: int
@@ -176,4 +215,4 @@ def serve_in_background(run_dir: str | Path, **options) -> tuple[ThreadingHTTPSe
 
 
 __all__ = ["MAX_POINTS", "frame_data", "make_server", "run_summary", "serve_in_background",
-           "surface_data"]
+           "surface_data", "viewer_page"]

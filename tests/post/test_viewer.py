@@ -198,3 +198,31 @@ def test_the_viewer_serves_the_exported_liquid_surfaces(run_3d: Path, tmp_path: 
             0].name
     finally:
         server.shutdown()
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
+def test_the_report_embeds_the_viewer_with_its_frames(run_2d: Path, tmp_path: Path) -> None:
+    """``report --viewer``: the page carries the viewer and some frames inside it (no server,
+    no network): it draws, and its slider moves to another frame."""
+    out = tmp_path / "report.html"
+    assert cli.main(["report", str(run_2d), "--out", str(out), "--viewer"]) == 0
+    page = out.read_text(encoding="utf-8")
+    assert '<iframe title="viewer"' in page and "MULTISPH_STATIC" in page
+    assert "http://127.0.0.1" not in page and 'src="three.min.js"' not in page
+    inner = "document.querySelector('iframe').contentWindow"
+    with tempfile.TemporaryDirectory() as profile:
+        tools = DevTools(profile)
+        try:
+            target = tools.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+            session = tools.call("Target.attachToTarget",
+                                 {"targetId": target, "flatten": True})["sessionId"]
+            tools.call("Runtime.enable", session=session)
+            tools.call("Page.navigate", {"url": out.resolve().as_uri()}, session)
+            wait_for(tools, session, f"{inner}.viewerState && {inner}.viewerState.loaded")
+            assert evaluate(tools, session, f"{inner}.viewerState.shown") == 31
+            evaluate(tools, session, f"var s = {inner}.document.getElementById('frame');"
+                                     "s.value = 1; s.dispatchEvent(new Event('input')); true")
+            wait_for(tools, session, f"{inner}.viewerState.frame === 1")
+            assert evaluate(tools, session, f"{inner}.viewerState.errors.length") == 0
+        finally:
+            tools.close()

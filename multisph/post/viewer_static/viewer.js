@@ -11,6 +11,22 @@
   window.addEventListener("error", function (e) { state.errors.push(String(e.message)); });
 
   var $ = function (id) { return document.getElementById(id); };
+  // the data: from the viewer's server, or embedded in the page (multisph report --viewer)
+  var embedded = window.MULTISPH_STATIC || null;
+  function api(path) {
+    if (!embedded) return fetch(path).then(function (r) { return r.json(); });
+    var query = new URLSearchParams(path.split("?")[1] || "");
+    if (path.indexOf("api/run") === 0) return Promise.resolve(embedded.run);
+    if (path.indexOf("api/surface") === 0) return Promise.resolve({ meshes: [] });
+    var f = embedded.frames[Math.min(parseInt(query.get("i"), 10) || 0,
+                                     embedded.frames.length - 1)];
+    var field = query.get("field");
+    if (!(field in f.values)) return Promise.resolve({ error: "the page holds no " + field });
+    var d = {};
+    for (var key in f) d[key] = f[key];
+    d.values = f.values[field]; d.range = f.range[field];
+    return Promise.resolve(d);
+  }
   // matplotlib's viridis at 9 stops, interpolated linearly between them
   var VIRIDIS = [[0.267, 0.005, 0.329], [0.283, 0.141, 0.458], [0.254, 0.265, 0.530],
                  [0.207, 0.372, 0.553], [0.164, 0.471, 0.558], [0.128, 0.567, 0.551],
@@ -156,8 +172,7 @@
 
   function loadSurfaces(position) {
     if (!summary.surfaces) return Promise.resolve();
-    return fetch("api/surface?i=" + position).then(function (r) { return r.json(); })
-      .then(function (d) {
+    return api("api/surface?i=" + position).then(function (d) {
         if (d.error) { state.errors.push(d.error); return; }
         while (surfaces.children.length) {
           var old = surfaces.children.pop(); old.geometry.dispose();
@@ -182,7 +197,7 @@
     if (loading) return Promise.resolve();
     loading = true;
     var url = "api/frame?i=" + position + "&field=" + encodeURIComponent(state.field);
-    return fetch(url).then(function (r) { return r.json(); }).then(function (d) {
+    return api(url).then(function (d) {
       loading = false;
       if (d.error) { setStatus(d.error); state.errors.push(d.error); return; }
       data = d; state.frame = position; state.count = d.count; state.stride = d.stride;
@@ -216,7 +231,8 @@
   }
 
   function refresh() {  // new frames of a run still going
-    return fetch("api/run").then(function (r) { return r.json(); }).then(function (s) {
+    if (embedded) return Promise.resolve(false);
+    return api("api/run").then(function (s) {
       if (s.error) { setStatus(s.error); return; }
       var more = s.frames.length > state.frames;
       summary.frames = s.frames; state.frames = s.frames.length;
@@ -310,7 +326,7 @@
   }, { passive: false });
   window.addEventListener("resize", resize);
 
-  fetch("api/run").then(function (r) { return r.json(); }).then(function (s) {
+  api("api/run").then(function (s) {
     if (s.error) { setStatus(s.error); state.errors.push(s.error); return; }
     setup(s);
   }).catch(function (e) { setStatus(String(e)); state.errors.push(String(e)); });
