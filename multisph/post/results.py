@@ -60,6 +60,7 @@ class RunFrames:
     dim: int = 3
     boundary: np.ndarray | None = None
     body_points: np.ndarray | None = None  # the moving bodies' of the frame last read
+    body_mask: np.ndarray | None = None  # which of the boundary's points are theirs
     _dim_known: bool = field(default=False, repr=False)
 
     @property
@@ -91,7 +92,8 @@ class RunFrames:
         moving = [k for k, spec in enumerate(specs) if spec.get("motion", "static") != "static"]
         entry = fields.get("entry")
         if entry is not None and moving:
-            self.body_points = self.boundary[np.isin(np.asarray(entry).ravel(), moving)]
+            self.body_mask = np.isin(np.asarray(entry).ravel(), moving)
+            self.body_points = self.boundary[self.body_mask]
 
     def read(self, frame: Frame) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Positions (N, dim) and point fields of a frame (2D vectors lose their zero z)."""

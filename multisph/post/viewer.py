@@ -77,6 +77,9 @@ def frame_data(run_dir: Path, position: int, field_name: str,
     take = slice(None, None, stride)
     finite = values[np.isfinite(values)]
     boundary = run.boundary if run.boundary is not None else np.zeros((0, run.dim))
+    bodies = np.zeros((0, run.dim))
+    if run.body_mask is not None and len(run.body_mask) == len(boundary):
+        boundary, bodies = boundary[~run.body_mask], boundary[run.body_mask]
     b_stride = max(1, -(-len(boundary) // max_points))
     return {"index": frame.index, "time": frame.time, "count": count,
             "shown": int(len(points[take])), "stride": stride,
@@ -84,7 +87,8 @@ def frame_data(run_dir: Path, position: int, field_name: str,
             "values": np.nan_to_num(values[take]).astype(float).round(9).tolist(),
             "material": material[take].tolist(),
             "range": [float(finite.min()), float(finite.max())] if finite.size else [0.0, 1.0],
-            "boundary": np.round(boundary[::b_stride], 6).ravel().tolist()}
+            "boundary": np.round(boundary[::b_stride], 6).ravel().tolist(),
+            "bodies": np.round(bodies, 6).ravel().tolist()}
 
 
 def surface_data(run_dir: Path, position: int) -> dict:

@@ -14,6 +14,7 @@ import time
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from multisph import cli
@@ -226,3 +227,25 @@ def test_the_report_embeds_the_viewer_with_its_frames(run_2d: Path, tmp_path: Pa
             assert evaluate(tools, session, f"{inner}.viewerState.errors.length") == 0
         finally:
             tools.close()
+
+
+def test_the_viewer_sends_the_moving_bodies_apart_from_the_walls(tmp_path: Path) -> None:
+    from multisph import Scene
+    from multisph.post.viewer import frame_data
+    from multisph.runner import run_scene
+
+    scene = Scene.from_dict({
+        "name": "box", "simulation": {"dimension": 2, "particle_radius": 0.01,
+                                      "end_time": 0.02},
+        "output": {"fps": 100.0},
+        "materials": [{"name": "water", "density": 1000.0}],
+        "fluid_blocks": [{"material": "water", "min": [0, 0], "max": [0.3, 0.1]}],
+        "boundaries": [{"type": "box", "min": [0, 0], "max": [0.3, 0.3]},
+                       {"type": "box_obstacle", "min": [0.1, 0.12], "max": [0.2, 0.18],
+                        "motion": "dynamic", "density": 500.0}]})
+    run_scene(scene, tmp_path / "run", progress=False)
+    data = frame_data(tmp_path / "run", 1, "speed")
+    bodies = np.asarray(data["bodies"]).reshape(-1, 2)
+    walls = np.asarray(data["boundary"]).reshape(-1, 2)
+    assert len(bodies) > 10 and len(walls) > 50
+    assert np.all((bodies[:, 0] > 0.09) & (bodies[:, 0] < 0.21))

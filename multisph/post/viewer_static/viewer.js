@@ -58,7 +58,9 @@
                                alphaTest: 0.5 }));
   var walls = new THREE.Points(new THREE.BufferGeometry(),
     new THREE.PointsMaterial({ size: 1, color: 0x999999, map: sprite, alphaTest: 0.5 }));
-  scene.add(walls); scene.add(fluid);
+  var bodies = new THREE.Points(new THREE.BufferGeometry(),  // moving bodies, brown
+    new THREE.PointsMaterial({ size: 1, color: 0x8c5933, map: sprite, alphaTest: 0.5 }));
+  scene.add(walls); scene.add(bodies); scene.add(fluid);
   var surfaces = new THREE.Group();  // the exported liquid surfaces of the frame (3D)
   scene.add(surfaces);
   scene.add(new THREE.AmbientLight(0xffffff, 0.55));
@@ -109,10 +111,11 @@
     if (summary.dim === 2) {  // pixels: the spacing on screen
       var h = renderer.domElement.clientHeight || window.innerHeight;
       var pixels = 2 * radius * h / (camera.top - camera.bottom) * scale;
-      fluid.material.size = walls.material.size = Math.max(pixels, 1);
+      fluid.material.size = walls.material.size = bodies.material.size = Math.max(pixels, 1);
       fluid.material.sizeAttenuation = walls.material.sizeAttenuation = false;
+      bodies.material.sizeAttenuation = false;
     } else {  // world units, attenuated by the distance
-      fluid.material.size = walls.material.size = 2 * radius * scale;
+      fluid.material.size = walls.material.size = bodies.material.size = 2 * radius * scale;
     }
   }
 
@@ -165,6 +168,15 @@
     gb.addAttribute("position", new THREE.BufferAttribute(bp, 3));
     walls.geometry.dispose(); walls.geometry = gb;
     walls.visible = $("boundary").checked;
+    var bb = data.bodies || [], bq = new Float32Array(bb.length / dim * 3);
+    for (var q = 0; q < bb.length / dim; q++)
+      for (var e = 0; e < dim; e++) bq[3 * q + e] = bb[dim * q + e];
+    var gq = new THREE.BufferGeometry();
+    gq.addAttribute("position", new THREE.BufferAttribute(bq, 3));
+    bodies.geometry.dispose(); bodies.geometry = gq;
+    bodies.visible = $("bodies").checked;
+    if (bb.length) $("bodiesrow").style.display = "block";
+    state.bodies = bb.length / dim;
     state.shown = keep.length; state.colorSum = sum;
     colourBar();
     draw();
@@ -218,7 +230,7 @@
 
   function bounds(d) {
     var dim = summary.dim, lo = [Infinity, Infinity, 0], hi = [-Infinity, -Infinity, 0];
-    var arrays = [d.positions, d.boundary];
+    var arrays = [d.positions, d.boundary, d.bodies || []];
     if (dim === 3) { lo[2] = Infinity; hi[2] = -Infinity; }
     arrays.forEach(function (a) {
       for (var i = 0; i < a.length; i += dim)
@@ -286,6 +298,7 @@
   $("size").addEventListener("input", function () { pointSizes(); draw(); });
   $("boundary").addEventListener("change", function () { walls.visible = this.checked; draw(); });
   $("surface").addEventListener("change", function () { surfaces.visible = this.checked; draw(); });
+  $("bodies").addEventListener("change", function () { bodies.visible = this.checked; draw(); });
   $("play").addEventListener("click", function () {
     if (playing) { window.clearInterval(playing); playing = null; this.textContent = "play"; return; }
     this.textContent = "pause";
