@@ -166,6 +166,11 @@ def build_parser() -> argparse.ArgumentParser:
     validate.add_argument("--list", action="store_true", dest="list_cases",
                           help="list the cases and their expected run times")
     validate.add_argument("--quick", action="store_true", help="coarse and short runs")
+    validate.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                          dest="settings",
+                          help="change a key of every scene the cases build, e.g. --set "
+                               "simulation.precision=float32 (a case whose scene refuses it "
+                               "fails with the reason)")
     return parser
 
 
@@ -380,7 +385,8 @@ def _cmd_validate(args) -> int:
     if str(args.out) in ("", "."):
         raise _UsageError("--out: give a directory for the report")
     try:
-        outcome = run_validation(args.cases, args.out, quick=args.quick)
+        outcome = run_validation(args.cases, args.out, quick=args.quick,
+                                 settings=args.settings)
     except KeyError as exc:
         raise _UsageError(str(exc.args[0])) from None
     for kind, path in outcome["paths"].items():

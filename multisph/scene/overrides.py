@@ -10,13 +10,34 @@ checked like the file, and its errors name the key.
 
 from __future__ import annotations
 
+import contextvars
 import copy
 import tomllib
+from contextlib import contextmanager
 from typing import Any
 
 from multisph.scene.validator import SceneError
 
 MAX_COARSENING_ROUNDS = 12
+# --set of ``multisph validate``: applied to every scene built from a dict while it is set
+_SETTINGS: contextvars.ContextVar[tuple[str, ...]] = contextvars.ContextVar(
+    "scene_settings", default=())
+
+
+@contextmanager
+def settings_for_every_scene(assignments):
+    """Within the block every scene built (``Scene.from_dict``, so the validation cases'
+    scenes too) gets the ``KEY=VALUE`` changes of ``assignments`` before it is checked."""
+    token = _SETTINGS.set(tuple(assignments))
+    try:
+        yield
+    finally:
+        _SETTINGS.reset(token)
+
+
+def active_settings() -> tuple[str, ...]:
+    """The changes of :func:`settings_for_every_scene` in force (none outside it)."""
+    return _SETTINGS.get()
 
 
 def parse_value(text: str) -> Any:
@@ -105,4 +126,5 @@ def coarsen(data: dict, source: str, base_dir, max_particles: int) -> tuple[dict
                      f"fluid particles after coarsening to particle_radius {radius:.4g} m")
 
 
-__all__ = ["apply_settings", "coarsen", "parse_value"]
+__all__ = ["active_settings", "apply_settings", "coarsen", "parse_value",
+           "settings_for_every_scene"]

@@ -105,6 +105,11 @@ class Scene:
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", base_dir: str | Path = ".") -> Scene:
+        from multisph.scene.overrides import active_settings, apply_settings
+
+        changes = active_settings()  # multisph validate --set
+        if changes:
+            data = apply_settings(data, list(changes), source)
         return cls(validate(data, source), source, Path(base_dir))
 
     # Convenience accessors -------------------------------------------------------------

@@ -57,7 +57,8 @@ def load_cases() -> dict[str, Case]:
 __all__ = ["CASES", "Case", "CaseResult", "Figure", "case", "load_cases"]
 
 
-def run_validation(names: list[str] | None, out, quick: bool = False, echo=print) -> dict:
+def run_validation(names: list[str] | None, out, quick: bool = False, echo=print,
+                   settings: list[str] | tuple = ()) -> dict:
     """Run the named cases (all when ``names`` is empty) and write the report into ``out``
     (updated after every case).
 
@@ -68,6 +69,7 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
     import time
     import traceback
 
+    from multisph.scene.overrides import settings_for_every_scene
     from multisph.validation.report import write_report
 
     cases = load_cases()
@@ -84,12 +86,15 @@ def run_validation(names: list[str] | None, out, quick: bool = False, echo=print
              f"{(spec.quick_seconds if quick else spec.expected_seconds) / 60:.0f} min ...")
         start = time.perf_counter()
         try:
-            result = spec.run(quick)
+            with settings_for_every_scene(settings):
+                result = spec.run(quick)
         except Exception as error:  # a crash is a failed case, the suite goes on
             last = traceback.format_exception_only(type(error), error)[-1].strip()
             result = CaseResult([Figure("case ran without error", 1.0, 0.5, "<",
                                         note=last)], setup="the case raised")
         seconds = time.perf_counter() - start
+        if settings:  # the report says what the scenes were changed by
+            result.setup = f"{result.setup} (--set {' '.join(settings)})"
         entries.append((spec, result, seconds))
         # written after every case, so a long run that is stopped keeps what it measured
         paths = write_report([(spec, result, seconds)], out, quick=quick, started=started,

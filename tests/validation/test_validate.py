@@ -141,3 +141,30 @@ def test_a_quick_run_says_which_misses_pass_at_full_size(fake_cases, tmp_path, m
     lines.clear()
     validation.run_validation(["bad"], tmp_path / "out", quick=True, echo=lines.append)
     assert any("speed (misses at full size too" in line for line in lines)
+
+
+def test_validate_set_changes_every_scene_the_cases_build(tmp_path, monkeypatch):
+    """``validate --set KEY=VALUE``: the scenes the cases build get the change (within the
+    run only), and the report's setup names it."""
+    from multisph import Scene, validation
+
+    registry = {}
+    monkeypatch.setattr(case_module, "CASES", registry)
+    monkeypatch.setattr("multisph.validation.load_cases", lambda: registry)
+    base = {"simulation": {"dimension": 2, "particle_radius": 0.01},
+            "materials": [{"name": "w", "density": 1000.0}],
+            "fluid_blocks": [{"material": "w", "min": [0, 0], "max": [0.1, 0.1]}],
+            "boundaries": [{"type": "box", "min": [0, 0], "max": [0.2, 0.2]}]}
+
+    def radius(quick):
+        scene = Scene.from_dict(base)
+        return CaseResult([Figure("radius", scene.settings["simulation"]["particle_radius"],
+                                  None)], setup="tiny")
+
+    case_module.case("radius", "Radius", "ref", 1.0, 1.0)(radius)
+    validation.run_validation(["radius"], tmp_path, settings=["simulation.particle_radius=0.02"],
+                              echo=lambda line: None)
+    result = json.loads((tmp_path / "results.json").read_text())["cases"]["radius"]
+    assert result["figures"][0]["value"] == 0.02
+    assert "--set simulation.particle_radius=0.02" in result["setup"]
+    assert Scene.from_dict(base).settings["simulation"]["particle_radius"] == 0.01
