@@ -112,6 +112,16 @@ class DevTools:
         self.proc.wait(timeout=30)
 
 
+def open_page(tools: DevTools, url: str) -> str:
+    """A new tab attached to (its session id), with the runtime's events on, at ``url``."""
+    target = tools.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+    session = tools.call("Target.attachToTarget", {"targetId": target, "flatten": True})[
+        "sessionId"]
+    tools.call("Runtime.enable", session=session)
+    tools.call("Page.navigate", {"url": url}, session)
+    return session
+
+
 def evaluate(tools: DevTools, session: str, expression: str):
     result = tools.call("Runtime.evaluate", {"expression": expression, "returnByValue": True,
                                              "awaitPromise": True}, session)
@@ -146,11 +156,7 @@ def test_the_viewer_page_draws_plays_and_recolours_in_a_real_browser(run_2d: Pat
     with tempfile.TemporaryDirectory() as profile:
         tools = DevTools(profile)
         try:
-            target = tools.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-            session = tools.call("Target.attachToTarget",
-                                 {"targetId": target, "flatten": True})["sessionId"]
-            tools.call("Runtime.enable", session=session)
-            tools.call("Page.navigate", {"url": address}, session)
+            session = open_page(tools, address)
             wait_for(tools, session, "window.viewerState && window.viewerState.loaded")
             state = evaluate(tools, session, "window.viewerState")
             assert state["frames"] >= 3 and state["shown"] == 31 and state["draws"] > 0
@@ -214,11 +220,7 @@ def test_the_report_embeds_the_viewer_with_its_frames(run_2d: Path, tmp_path: Pa
     with tempfile.TemporaryDirectory() as profile:
         tools = DevTools(profile)
         try:
-            target = tools.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-            session = tools.call("Target.attachToTarget",
-                                 {"targetId": target, "flatten": True})["sessionId"]
-            tools.call("Runtime.enable", session=session)
-            tools.call("Page.navigate", {"url": out.resolve().as_uri()}, session)
+            session = open_page(tools, out.resolve().as_uri())
             wait_for(tools, session, f"{inner}.viewerState && {inner}.viewerState.loaded")
             assert evaluate(tools, session, f"{inner}.viewerState.shown") == 31
             evaluate(tools, session, f"var s = {inner}.document.getElementById('frame');"

@@ -143,6 +143,15 @@
     $("barmin").textContent = Number(state.range[0]).toPrecision(4);
   }
 
+  function setPoints(points, flat, dim) {  // flat coordinates (dim per point) into a geometry
+    var xyz = new Float32Array(flat.length / dim * 3);
+    for (var m = 0; m < flat.length / dim; m++)
+      for (var d = 0; d < dim; d++) xyz[3 * m + d] = flat[dim * m + d];
+    var g = new THREE.BufferGeometry();
+    g.addAttribute("position", new THREE.BufferAttribute(xyz, 3));
+    points.geometry.dispose(); points.geometry = g;
+  }
+
   function fill() {  // the frame's arrays into the geometry, with the colour range and filters
     if (!data) return;
     var dim = summary.dim, n = data.values.length;
@@ -161,19 +170,10 @@
     g.addAttribute("position", new THREE.BufferAttribute(pos, 3));
     g.addAttribute("color", new THREE.BufferAttribute(col, 3));
     fluid.geometry.dispose(); fluid.geometry = g;
-    var b = data.boundary, bp = new Float32Array(b.length / dim * 3);
-    for (var m = 0; m < b.length / dim; m++)
-      for (var d = 0; d < dim; d++) bp[3 * m + d] = b[dim * m + d];
-    var gb = new THREE.BufferGeometry();
-    gb.addAttribute("position", new THREE.BufferAttribute(bp, 3));
-    walls.geometry.dispose(); walls.geometry = gb;
+    setPoints(walls, data.boundary, dim);
     walls.visible = $("boundary").checked;
-    var bb = data.bodies || [], bq = new Float32Array(bb.length / dim * 3);
-    for (var q = 0; q < bb.length / dim; q++)
-      for (var e = 0; e < dim; e++) bq[3 * q + e] = bb[dim * q + e];
-    var gq = new THREE.BufferGeometry();
-    gq.addAttribute("position", new THREE.BufferAttribute(bq, 3));
-    bodies.geometry.dispose(); bodies.geometry = gq;
+    var bb = data.bodies || [];
+    setPoints(bodies, bb, dim);
     bodies.visible = $("bodies").checked;
     if (bb.length) $("bodiesrow").style.display = "block";
     state.bodies = bb.length / dim;
