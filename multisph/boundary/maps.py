@@ -103,7 +103,9 @@ class MapGrid:
     # fluid: nothing of the solid) or -2 (deep in the solid)
     index: np.ndarray
     fields: np.ndarray  # (stored nodes, FIELDS)
-    thickness: float  # twice the deepest phi inside the solid (its thinnest measure, bounded)
+    # twice the deepest phi inside the solid: the diameter of its largest inscribed ball, an
+    # upper bound of its thickness
+    thickness: float
     seconds: float = 0.0  # the precompute's time (0 when it came from the cache)
     cached: bool = False
 
@@ -418,12 +420,6 @@ def profile_value(profile, h, d, column=0):
     slope = ((6 * t2 - 6 * t) * f0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * f1
              + (3 * t2 - 2 * t) * m1) / step
     return value, slope
-
-
-@nb.njit(cache=True)
-def _profile_values(profile, h, d, value, slope):
-    for k in range(d.shape[0]):
-        value[k], slope[k] = profile_value(profile, h, d[k])
 
 
 @nb.njit(cache=True)
@@ -757,6 +753,19 @@ class VolumeMaps:
                 continue
             grid = build_map(spec, sim.dim, self.support_radius, sim.kernel_kind, cells,
                              label=f"volume map of [[boundaries]] #{number + 1}")
+            least = MIN_THICKNESS * self.support_radius
+            # the deepest node is within a cell diagonal of the deepest point
+            thickest = grid.thickness + math.sqrt(sim.dim) * grid.spacing
+            if spec["type"] == "mesh" and thickest < least:
+                # boxes and spheres are checked with the scene; a mesh's depth is known here
+                from multisph.scene import SceneError
+
+                raise SceneError(
+                    f"{sim.scene.source}: [[boundaries]] #{number + 1} representation = "
+                    f"'volume_map': the mesh {spec['file']} is nowhere thicker than "
+                    f"{thickest:.4g} m, thinner than a volume map represents "
+                    f"({MIN_THICKNESS:g} support radius = {least:.4g} m: a thinner wall lets "
+                    "particles through); use representation = \"particles\"")
             self.entries.append(number)
             self.specs.append(spec)
             self.grids.append(grid)
