@@ -278,6 +278,21 @@ def build_map(spec: dict, dim: int, support_radius: float, kernel_kind: int, cel
     return grid
 
 
+def mesh_thickness(mesh, step: float, max_points: int = 200_000) -> float:
+    """An upper bound of a closed mesh's thickness: the diameter of its largest inscribed ball
+    found on a lattice of ``step`` (coarser where that would exceed ``max_points`` points)
+    over its bounds, plus a cell diagonal (the deepest point lies within one of a node)."""
+    from multisph.bodies.contacts import mesh_signed_distance
+
+    lo, hi = np.asarray(mesh.bounds[0], float), np.asarray(mesh.bounds[1], float)
+    step = max(step, float(np.prod(hi - lo + step) / max_points) ** (1.0 / 3.0))
+    shape = np.ceil((hi - lo) / step).astype(np.int64) + 1
+    points = _lattice(np.append(lo, 0.0)[:3], shape, step, 3)
+    phi, _ = mesh_signed_distance(np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+                                  np.ascontiguousarray(mesh.faces, dtype=np.int64), points)
+    return 2.0 * max(-float(np.min(phi)), 0.0) + math.sqrt(3.0) * step
+
+
 @nb.njit(cache=True)
 def cap_volume(d, h, dim):
     """The volume of the half-space beyond a plane at distance d in the support: the spherical
@@ -729,8 +744,8 @@ def merge_pairs(start, end, index, gradient, offsets, v_gradient, first_virtual,
 
 
 __all__ = ["MAP_VERSION", "MIN_THICKNESS", "MapGrid", "build_map", "cache_directory",
-           "distance_table", "map_region", "map_sample", "merge_pairs", "virtual_distance",
-           "virtual_particles"]
+           "distance_table", "map_region", "map_sample", "merge_pairs", "mesh_thickness",
+           "virtual_distance", "virtual_particles"]
 
 
 class VolumeMaps:
@@ -753,19 +768,6 @@ class VolumeMaps:
                 continue
             grid = build_map(spec, sim.dim, self.support_radius, sim.kernel_kind, cells,
                              label=f"volume map of [[boundaries]] #{number + 1}")
-            least = MIN_THICKNESS * self.support_radius
-            # the deepest node is within a cell diagonal of the deepest point
-            thickest = grid.thickness + math.sqrt(sim.dim) * grid.spacing
-            if spec["type"] == "mesh" and thickest < least:
-                # boxes and spheres are checked with the scene; a mesh's depth is known here
-                from multisph.scene import SceneError
-
-                raise SceneError(
-                    f"{sim.scene.source}: [[boundaries]] #{number + 1} representation = "
-                    f"'volume_map': the mesh {spec['file']} is nowhere thicker than "
-                    f"{thickest:.4g} m, thinner than a volume map represents "
-                    f"({MIN_THICKNESS:g} support radius = {least:.4g} m: a thinner wall lets "
-                    "particles through); use representation = \"particles\"")
             self.entries.append(number)
             self.specs.append(spec)
             self.grids.append(grid)

@@ -550,6 +550,14 @@ def _representation(v: _Validator, where: str, spec: dict, dim: int, out: dict) 
             v.fail(where, "file", spec["file"], "a volume map needs a closed (watertight) mesh: "
                    "its inside is the solid; use representation = \"particles\" for an open "
                    "surface")
+        from multisph.boundary.maps import mesh_thickness
+
+        thickest = mesh_thickness(mesh, support / 3.0)
+        if thickest < least:
+            v.fail(where, "representation", "volume_map", f"the mesh {spec['file']} is nowhere "
+                   f"thicker than {thickest:.4g} m, thinner than a volume map represents "
+                   f"({MIN_THICKNESS:g} support radius = {least:.4g} m: a thinner wall lets "
+                   "particles through); make it thicker or use representation = \"particles\"")
 
 
 def _finite(value) -> bool:

@@ -234,24 +234,22 @@ def test_fluid_and_a_map_body_keep_their_momentum_without_gravity_and_walls():
 
 def test_a_mesh_thinner_than_a_map_represents_is_refused(tmp_path):
     """A closed mesh plate 1 cm thick at h = 4 cm: no part of it is a support radius thick
-    (its map's deepest node, plus a cell diagonal); refused naming the entry and the mesh.
+    (its deepest point on a lattice of h / 3, plus a cell diagonal); refused with the scene,
+    naming the entry and the mesh.
     The boat of the examples (7 cm deep, 12 cm wide) passes at its h = 4 cm."""
     import trimesh
-
-    from multisph.running.setup import build_simulation
 
     plate = trimesh.creation.box(extents=(0.2, 0.01, 0.2))
     path = tmp_path / "plate.obj"
     plate.export(path)
-    scene = Scene.from_dict({
-        "name": "plate", "simulation": {"dimension": 3, "particle_radius": 0.01},
-        "materials": [{"name": "water", "density": 1000.0}],
-        "fluid_blocks": [{"material": "water", "min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}],
-        "boundaries": [{"type": "box", "min": [0, 0, 0], "max": [0.5, 0.5, 0.5]},
-                       {"type": "mesh", "file": str(path), "translation": [0.3, 0.25, 0.25],
-                        "representation": "volume_map"}]})
     with pytest.raises(SceneError) as err:
-        build_simulation(scene)
+        Scene.from_dict({
+            "name": "plate", "simulation": {"dimension": 3, "particle_radius": 0.01},
+            "materials": [{"name": "water", "density": 1000.0}],
+            "fluid_blocks": [{"material": "water", "min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}],
+            "boundaries": [{"type": "box", "min": [0, 0, 0], "max": [0.5, 0.5, 0.5]},
+                           {"type": "mesh", "file": str(path),
+                            "translation": [0.3, 0.25, 0.25], "representation": "volume_map"}]})
     message = str(err.value)
     assert "[[boundaries]] #2 representation = 'volume_map'" in message
     assert "plate.obj" in message, message
