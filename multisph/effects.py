@@ -11,7 +11,10 @@ on every effect in that order at its place in the step of
 1. ``accelerate(sim)``: add to ``sim.state.acceleration`` (gravity is already there), before
    the time step is chosen and before the pressure solve;
 2. ``time_step_limit(sim)``: the largest stable step the effect allows;
-3. ``correct_velocity(sim)``: change ``sim.state.velocity`` after the pressure solve (XSPH,
+3. ``predict_velocity(sim, dt)``: after v* = v + dt a, before the pressure solve, change
+   ``sim.state.velocity`` with the step's dt (the implicit elastic solids); may return
+   figures for the step's info;
+   ``correct_velocity(sim)``: change ``sim.state.velocity`` after the pressure solve (XSPH,
    the implicit viscosity of weiler2018, with the step's ``sim.dt``); may return figures for
    the step's info (iterations);
 4. ``transport(sim, dt)``: update the scalars the particles carry (temperature,
@@ -27,7 +30,9 @@ on every effect in that order at its place in the step of
 
 7. ``step_figures(sim)``: after the step, the effect's figures of it for ``log.csv`` (what it
    had to repair or split: sub-steps, phase switches, clamped fractions), or an empty dict;
-8. ``state_problem(sim)``: after the step, a message if a quantity the effect owns left its
+8. ``update_output(sim)``: before a frame reads the fields, bring the effect's output
+   fields (a solid's stress) to the current positions;
+   ``state_problem(sim)``: after the step, a message if a quantity the effect owns left its
    physical range (a temperature below 0 K, a rest density or mass at or below zero),
    which stops the run like a blow-up (:class:`multisph.simulation.BlowUpError`), or None.
 
@@ -77,6 +82,14 @@ class Effect:
     def time_step_limit(self, sim: Simulation) -> float:
         """The largest time step this effect stays stable with (inf: no limit)."""
         return float("inf")
+
+    def predict_velocity(self, sim: Simulation, dt: float) -> dict | None:  # noqa: B027
+        """After v* = v + dt a and before the pressure solve: change the velocities with the
+        step's dt (implicit elasticity); returns figures for the step's info, or None."""
+
+    def update_output(self, sim: Simulation) -> None:  # noqa: B027
+        """Before the particles' fields are read for a frame: bring the effect's output
+        fields up to the current positions."""
 
     def correct_velocity(self, sim: Simulation) -> dict | None:  # noqa: B027
         """Change the velocities after the pressure solve (the step's dt is ``sim.dt``);

@@ -41,6 +41,7 @@ from multisph.pressure.hydrostatic import (
 from multisph.scalars import build_scalar_transport
 from multisph.scene import Scene
 from multisph.shifting import SHIFTING_MODELS
+from multisph.solids import ElasticSolids, elastic_materials
 from multisph.state import ParticleState
 from multisph.tension import build_tension_models
 from multisph.viscosity import VISCOSITY_MODELS
@@ -188,11 +189,14 @@ class Simulation:
         # laws of the temperature right after the transport (its order follows the transport's)
         self.phase_change = build_phase_change(s, self.transport)
         self.mixture = MIXTURE_MODELS[s["mixture"]["model"]](s["mixture"])
+        # elastic materials (multisph.solids): their particles' block at the start, by id
+        self.source_block = fluid["source_block"].copy()
+        self.elastic = ElasticSolids(s) if elastic_materials(s) else None
         # the effects of the step, in the order their classes declare (multisph.effects), with
         # one owner per particle array
         self.effects: list[Effect] = ordered([
             self.viscosity, *self.tension, self.shifting, self.transport, self.phase_change,
-            self.mixture if s["mixture"]["model"] != "none" else None])
+            self.mixture if s["mixture"]["model"] != "none" else None, self.elastic])
         check_owners(self.effects)
         # [simulation] flow = false: the particles are held still, a step only transports
         # the scalars (see _still_step)
@@ -426,6 +430,14 @@ class Simulation:
             figures.update(effect.correct_velocity(self) or {})
         return figures
 
+    def predict_velocities(self, dt: float) -> dict:
+        """The effects' velocity changes with the step's dt before the pressure solve
+        (implicit elastic solids); returns their figures."""
+        figures: dict = {}
+        for effect in self.effects:
+            figures.update(effect.predict_velocity(self, dt) or {})
+        return figures
+
     def begin_projection(self) -> None:
         """The effects' hook before a pressure solver's projection of the velocities."""
         for effect in self.effects:
@@ -611,6 +623,8 @@ class Simulation:
 
     # --------------------------------------------------------------- outputs
     def point_fields(self) -> dict[str, np.ndarray]:
+        for effect in self.effects:
+            effect.update_output(self)
         s = self.state
         return {
             "velocity": s.velocity,

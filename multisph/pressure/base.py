@@ -49,6 +49,7 @@ class PressureSolver:
             dt = sim.choose_time_step()
             sim.add_acceleration(dt)
             sim.bodies.predict(sim, dt)  # the bodies' v* (gravity, contacts, viscosity)
+            predicted = sim.predict_velocities(dt)  # implicit elastic solids
         with sim.timer("pressure"):
             sim.begin_projection()
             figures = self.solve_pressure(sim, dt)
@@ -58,7 +59,7 @@ class PressureSolver:
             effect_figures = sim.correct_velocities()
         sim.advance_positions(dt)
         return {"pressure_iterations": 0, "divergence_iterations": divergence_iterations,
-                **figures, **effect_figures}
+                **figures, **predicted, **effect_figures}
 
     def solve_divergence(self, sim: Simulation) -> int:
         """Before the non-pressure forces: make the current velocities divergence-free (DFSPH);

@@ -78,6 +78,23 @@ MATERIAL_KEYS = {
     # adhesion to walls, used by [surface_tension] method = "akinci2013": the paper's beta
     "adhesion": ("float", 0.0, "non-negative"),
     "color": ("color", None, None),  # [r, g, b] in 0..1 for pictures
+    # an elastic solid: { youngs_modulus, poisson_ratio, method, ... } (multisph.solids;
+    # the keys are ELASTIC_KEYS, checked by multisph.scene.validate)
+    "elastic": ("table", None, None),
+}
+ELASTIC_METHOD_NAMES = ("becker2009", "peer2018", "kugelstadt2021")
+ELASTIC_KEYS = {
+    "method": ("choice", "peer2018", ELASTIC_METHOD_NAMES),
+    "youngs_modulus": ("float", _REQUIRED, (1e-3, 1e13)),  # Pa
+    # below 0.5 (incompressible); 0.49 keeps lambda finite
+    "poisson_ratio": ("float", 0.3, (0.0, 0.49)),
+    # the zero-energy-mode stiffness as a fraction of Young's modulus (0: off)
+    "zero_energy": ("float", 0.1, (0.0, 10.0)),
+    # boxes [{ min = [...], max = [...] }, ...]: the material's particles inside are clamped
+    "fixed": ("list", [], None),
+    # the conjugate-gradient solves of peer2018 and of kugelstadt2021's volume step
+    "tolerance": ("float", 1e-6, (1e-14, 0.1)),
+    "max_iterations": ("int", 500, (1, 100_000)),
 }
 INTERFACE_KEYS = {
     "materials": ("names", _REQUIRED, 2),

@@ -179,9 +179,15 @@ def refusals(section: str, scene: dict) -> list[Refusal]:
 
 def selected_plugins(scene: dict) -> list[Any]:
     """Every plug-in a (partly) validated scene selects, section by section (the sections
-    validated so far)."""
-    return [cls for name, section in SECTIONS.items() if name in scene
-            for cls in section.selected(scene[name])]
+    validated so far), then the elastic solids (multisph.solids) where a material has an
+    ``elastic`` table."""
+    chosen = [cls for name, section in SECTIONS.items() if name in scene
+              for cls in section.selected(scene[name])]
+    if any(m.get("elastic") is not None for m in scene.get("materials", [])):
+        from multisph.solids import ElasticSolids
+
+        chosen.append(ElasticSolids)
+    return chosen
 
 
 def table_keys(scene: dict, table: str) -> dict[str, Key]:

@@ -276,6 +276,12 @@ DESCRIPTIONS: dict[str, dict[str, str]] = {
             "depends on the resolution)."),
         "adhesion": "akinci2013's beta (their eq. 6-7): attraction to walls.",
         "color": "[r, g, b] in 0..1 for pictures.",
+        "elastic": (
+            "Makes the material an elastic solid: a table of the keys below, e.g. "
+            "`elastic = { method = \"peer2018\", youngs_modulus = 1e6, poisson_ratio = 0.3 }`. "
+            "Its particles keep their neighbours of the start (within one [[fluid_blocks]] "
+            "entry: two blocks are two bodies) and take part in the pressure solve like a "
+            "fluid's. Frames carry `displacement`, `von_mises_stress` and `equivalent_strain`."),
     },
     "interfaces": {
         "materials": "The two materials of the pair (different, each pair once).",
@@ -515,6 +521,32 @@ def _allowed(kind: str, constraint) -> str:
     return "any" if kind in ("int", "float") else ""
 
 
+ELASTIC_VARIANT = "with an `elastic` table: an elastic solid (multisph.solids)"
+ELASTIC_DESCRIPTIONS = {
+    "method": (
+        "`becker2009`: corotated SPH with explicit stress (the step is held below "
+        "0.4 d / c_p); `peer2018`: implicit corotated linear elasticity by matrix-free "
+        "conjugate gradients; `kugelstadt2021`: a constant stretching matrix factored once per "
+        "body and dt (SuperLU), then an implicit volume step. See "
+        "[methods](methods.md#elastic-solids)."),
+    "youngs_modulus": "Young's modulus E in Pa.",
+    "poisson_ratio": (
+        "Poisson's ratio nu; with E it gives the Lame parameters mu = E / (2 (1 + nu)), "
+        "lambda = E nu / ((1 + nu) (1 - 2 nu)). 2D is plane strain."),
+    "zero_energy": (
+        "Stiffness of the zero-energy-mode control as a fraction of E (0: off); it removes "
+        "the checkerboard modes that the SPH deformation gradient does not see."),
+    "fixed": (
+        "Boxes `[{ min = [...], max = [...] }, ...]`: the material's particles inside them at "
+        "the start are clamped (they keep their place)."),
+    "tolerance": (
+        "Relative residual at which the conjugate-gradient solves of peer2018 and of "
+        "kugelstadt2021's volume step stop."),
+    "max_iterations": "Most iterations of those solves per step.",
+}
+"""The keys of a material's ``elastic`` table (multisph.scene.keys.ELASTIC_KEYS)."""
+
+
 def sections() -> dict[str, list[tuple[str | None, dict]]]:
     """Per section, its key tables in order: (variant or None, {key: (kind, default,
     constraint)}). Variant tables (one per value of the section's selector) carry the value."""
@@ -537,6 +569,8 @@ def sections() -> dict[str, list[tuple[str | None, dict]]]:
             parts.extend((variant, keys) for variant, keys in table.items())
         else:
             parts.append((None, table))
+    out["materials"].append((ELASTIC_VARIANT, {f"elastic.{key}": spec
+                                               for key, spec in _scene.ELASTIC_KEYS.items()}))
     for table in _methods.KEYED_TABLES:
         for variant, cls in _table_key_plugins(table).items():
             keys = {key: decl[:3] for key, decl in cls.table_keys[table].items()}
@@ -572,6 +606,8 @@ def _plugin_description(section: str, variant: str | None, key: str) -> str | No
 def description(section: str, variant: str | None, key: str) -> str | None:
     """A key's description: its plug-in's, else the variant's own (``"variant.key"``) before
     the section's."""
+    if variant == ELASTIC_VARIANT:
+        return ELASTIC_DESCRIPTIONS.get(key.removeprefix("elastic."))
     own = _plugin_description(section, variant, key)
     if own is not None:
         return own

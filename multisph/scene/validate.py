@@ -14,11 +14,13 @@ from multisph.scene.build import (
     lattice_count,
 )
 from multisph.scene.keys import (
+    _REQUIRED,
     _RESOLUTION,
     BLOCK_KEYS,
     BODY_DOFS,
     BOUNDARY_COMMON,
     BOUNDARY_KEYS,
+    ELASTIC_KEYS,
     EMITTER_KEYS,
     INTERFACE_KEYS,
     MATERIAL_KEYS,
@@ -262,6 +264,8 @@ def _materials(v: _Validator, data: dict, source: str, out: dict) -> list[str]:
     out["materials"] = []
     for i, m in enumerate(materials):
         mat = _plugin_table(v, out, f"[[materials]] #{i + 1}", m, MATERIAL_KEYS, "materials")
+        if mat["elastic"] is not None:
+            mat["elastic"] = _elastic(v, f"[[materials]] #{i + 1}", mat["elastic"])
         if any(mat["name"] == other["name"] for other in out["materials"]):
             v.fail(f"[[materials]] #{i + 1}", "name", mat["name"], "must be unique")
         out["materials"].append(mat)
@@ -270,6 +274,25 @@ def _materials(v: _Validator, data: dict, source: str, out: dict) -> list[str]:
         if spec.after_materials:
             _method_section(v, out, data, section)
     return names
+
+
+def _elastic(v: _Validator, where: str, table: dict) -> dict:
+    """A material's ``elastic`` table (:data:`ELASTIC_KEYS`), keys named ``elastic.KEY``;
+    ``fixed`` is a list of boxes with ``min`` below ``max``."""
+    keys = {f"elastic.{key}": spec for key, spec in ELASTIC_KEYS.items()}
+    out = v.section(where, {f"elastic.{key}": value for key, value in table.items()}, keys)
+    out = {key.removeprefix("elastic."): value for key, value in out.items()}
+    boxes = []
+    for number, box in enumerate(out["fixed"], 1):
+        name = f"elastic.fixed #{number}"
+        box = v.section(f"{where} {name}", box, {"min": ("vector", _REQUIRED, None),
+                                                  "max": ("vector", _REQUIRED, None)})
+        if any(a >= b for a, b in zip(box["min"], box["max"], strict=True)):
+            v.fail(where, f"{name} max", box["max"],
+                   f"must exceed min = {box['min']} on every axis")
+        boxes.append(box)
+    out["fixed"] = boxes
+    return out
 
 
 def _interfaces(v: _Validator, data: dict, source: str, out: dict, names: list) -> None:

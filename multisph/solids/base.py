@@ -1,0 +1,363 @@
+"""Elastic solids simulated with the fluids' particles (the tutorial's elastic-solid block,
+Koschier et al. 2019, sec. 6).
+
+A material with an ``elastic`` table is an elastic solid: its particles are fluid particles of
+the one particle state (they take part in the density, the pressure solve, contact with walls,
+bodies and fluids), and :class:`ElasticSolids` adds their elastic forces. Each particle keeps
+its reference position X (the field ``rest_position``, which survives the neighbour sort and
+is checkpointed) and its reference neighbours: the particles of the same material and the
+same ``[[fluid_blocks]]`` entry within one support radius at the start, so two blocks of one
+material are two bodies. Particles inside the table's ``fixed`` boxes are clamped: they keep
+their place.
+
+The methods (:mod:`multisph.solids.becker2009`, :mod:`multisph.solids.peer2018`,
+:mod:`multisph.solids.kugelstadt2021`) share the discretisation of
+:mod:`multisph.solids.kernels` and differ in the rotation they take and in how they integrate
+the elastic force: explicitly, as an acceleration before the pressure solve (becker2009), or
+implicitly with the step's dt after the other accelerations and before the pressure solve
+(:meth:`ElasticSolids.predict_velocity`; peer2018, kugelstadt2021). The pressure solve then
+acts on every particle, so a solid resists compression beyond its elastic law as a fluid does
+(the incompressible solids of Peer et al. 2018) and meets walls, fluids and other solids
+through the same pressure.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from multisph.effects import Effect
+from multisph.fields import ParticleField
+from multisph.neighbors import build_cells, find_neighbors, make_grid
+from multisph.solids import kernels as k
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
+
+
+def lame_parameters(youngs_modulus: float, poisson_ratio: float) -> tuple[float, float]:
+    """(mu, lambda) of Young's modulus E and Poisson's ratio nu: mu = E / (2 (1 + nu)),
+    lambda = E nu / ((1 + nu) (1 - 2 nu)) (three-dimensional; in 2D the model is plane
+    strain)."""
+    mu = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
+    lam = youngs_modulus * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio))
+    return mu, lam
+
+
+def wave_speed(material: dict) -> float:
+    """c_p = sqrt((lambda + 2 mu) / rho0), the pressure-wave speed of an elastic material."""
+    el = material["elastic"]
+    mu, lam = lame_parameters(el["youngs_modulus"], el["poisson_ratio"])
+    return float(np.sqrt((lam + 2.0 * mu) / material["density"]))
+
+
+def elastic_materials(settings: dict) -> list[int]:
+    """The ids of the scene's elastic materials."""
+    return [i for i, m in enumerate(settings.get("materials", []))
+            if m.get("elastic") is not None]
+
+
+class ElasticMethod:
+    """How one elastic material's forces are integrated. ``rotation``: ``"deformation"``
+    (the polar rotation of F) or ``"moment"`` (of Becker's moment matrix);
+    ``implicit``: integrated in :meth:`ElasticSolids.predict_velocity`."""
+
+    name = "base"
+    rotation = "deformation"
+    implicit = False
+    central_zero_energy = True  # the zero-energy force along each pair (kernels)
+
+    def __init__(self, elastic: dict) -> None:
+        self.settings = elastic
+
+    def time_step_limit(self, sim: Simulation, material: dict) -> float:
+        return float("inf")
+
+    def solve(self, solids: ElasticSolids, sim: Simulation, dt: float,
+              members: np.ndarray) -> dict:
+        """Implicit methods: set ``solids.velocity`` of ``members`` (the free particles of
+        this material) for the step dt; returns figures (iterations)."""
+        return {}
+
+
+class ElasticSolids(Effect):
+    """The elastic forces of every elastic material, and its clamped particles."""
+
+    name = "elastic"
+    kind = "[[materials]] elastic"
+    order = 70
+    adds_to = ("acceleration", "velocity")
+
+    @classmethod
+    def scene_fields(cls, settings: dict) -> tuple[ParticleField, ...]:
+        dim = settings["simulation"]["dimension"]
+        return (
+            ParticleField("rest_position", components=dim, frame=False,
+                          initial=lambda _s, position, _m: position),
+            ParticleField("displacement", components=dim, checkpoint=False),
+            ParticleField("von_mises_stress", checkpoint=False),
+            ParticleField("equivalent_strain", checkpoint=False),
+        )
+
+    @classmethod
+    def check_complete(cls, scene: dict) -> list[tuple[str, str, object, str]]:
+        """Elastic materials keep their particles from the start: no emitters of them, no
+        mixture (whose fractions own the materials) and no phase change of them."""
+        names = [m["name"] for i, m in enumerate(scene["materials"])
+                 if i in elastic_materials(scene)]
+        out = []
+        for number, emitter in enumerate(scene.get("emitters", []), 1):
+            if emitter["material"] in names:
+                out.append((f"[[emitters]] #{number}", "material", emitter["material"],
+                            "is an elastic solid, which is built from [[fluid_blocks]] "
+                            "only (its particles keep their neighbours from the start)"))
+        if scene.get("mixture", {}).get("model", "none") != "none":
+            out.append(("[mixture]", "model", scene["mixture"]["model"],
+                        f"cannot be combined with the elastic material {names[0]!r}: a "
+                        "mixture sets every particle's material from its fractions"))
+        if scene.get("phase_change", {}).get("method", "none") != "none":
+            out.append(("[phase_change]", "method", scene["phase_change"]["method"],
+                        f"cannot be combined with the elastic material {names[0]!r} yet"))
+        return out
+
+    def __init__(self, settings: dict) -> None:
+        from multisph.solids import ELASTIC_METHODS
+
+        self.scene_settings = settings
+        self.materials = elastic_materials(settings)
+        self.methods = {i: ELASTIC_METHODS[settings["materials"][i]["elastic"]["method"]](
+            settings["materials"][i]["elastic"]) for i in self.materials}
+        self.ready = False
+        self.figures: dict = {}
+
+    # ------------------------------------------------------------------ reference state
+    def _setup(self, sim: Simulation) -> None:
+        """The reference state of the solids from the particles of the start: numbering by
+        particle id, reference neighbours, gradients, corrections, Lame parameters and the
+        clamped particles."""
+        s = sim.state
+        dim = sim.dim
+        is_elastic = np.zeros(len(self.scene_settings["materials"]), dtype=bool)
+        is_elastic[self.materials] = True
+        self.is_elastic = is_elastic
+        rows = np.flatnonzero(is_elastic[s.material])
+        rows = rows[np.argsort(s.particle_id[rows], kind="stable")]
+        ids = s.particle_id[rows]
+        self.ids = ids
+        self.e_of_id = np.full(int(s.particle_id.max(initial=-1)) + 1, -1, dtype=np.int64)
+        self.e_of_id[ids] = np.arange(ids.size)
+        n = ids.size
+        self.count = n
+        rest = np.ascontiguousarray(s.rest_position[rows], dtype=np.float64)
+        self.rest = rest
+        self.material = s.material[rows].copy()
+        self.mass = s.mass[rows].astype(np.float64)
+        self.volume = self.mass / s.rest_density[rows].astype(np.float64)
+        block = np.asarray(sim.source_block)[ids]
+        h = sim.support_radius
+        if n:
+            lower, upper = rest.min(axis=0) - h, rest.max(axis=0) + h
+            grid = make_grid(lower, upper, h)
+            _, cell_start, order = build_cells(rest, grid)
+            pairs = find_neighbors(rest, rest, grid, cell_start, order, sim.kernel_kind,
+                                   exclude_self=True)
+            owner, neighbour = [], []
+            for e in range(n):
+                js = pairs.index[pairs.start[e]:pairs.end[e]].astype(np.int64)
+                js = js[(self.material[js] == self.material[e]) & (block[js] == block[e])]
+                owner.append(np.full(js.size, e, dtype=np.int64))
+                neighbour.append(np.sort(js))
+            counts = np.array([a.size for a in owner], dtype=np.int64)
+            self.start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+            self.index = (np.concatenate(neighbour) if neighbour else
+                          np.zeros(0, dtype=np.int64))
+        else:
+            self.start = np.zeros(1, dtype=np.int64)
+            self.index = np.zeros(0, dtype=np.int64)
+        pair_count = self.index.size
+        self.grad = np.zeros((pair_count, dim))
+        self.weight = np.zeros(pair_count)
+        self.correction = np.zeros((n, dim, dim))
+        k.reference_pairs(rest, self.volume, self.start, self.index, float(h),
+                          sim.kernel_kind, self.grad, self.weight, self.correction)
+        self.mu = np.zeros(n)
+        self.lam = np.zeros(n)
+        self.zem = np.zeros(n)
+        self.clamped = np.zeros(n, dtype=bool)
+        # the zero-energy force along the pairs (central) except where a method integrates
+        # the isotropic one (kugelstadt2021's constant matrix)
+        self.central = np.ones(n, dtype=bool)
+        for i in self.materials:
+            self.central[self.material == i] = self.methods[i].central_zero_energy
+            el = self.scene_settings["materials"][i]["elastic"]
+            members = self.material == i
+            mu, lam = lame_parameters(el["youngs_modulus"], el["poisson_ratio"])
+            self.mu[members], self.lam[members] = mu, lam
+            self.zem[members] = el["zero_energy"] * el["youngs_modulus"]
+            for box in el["fixed"]:
+                inside = np.all((rest >= np.asarray(box["min"]) - 1e-9 * h)
+                                & (rest <= np.asarray(box["max"]) + 1e-9 * h), axis=1)
+                self.clamped |= members & inside
+        self.deformation = np.zeros((n, dim, dim))
+        self.rotation = np.zeros((n, dim, dim))
+        self.stress = np.zeros((n, dim, dim))
+        self.strain = np.zeros((n, dim, dim))
+        self.force = np.zeros((n, dim))
+        self.ready = True
+
+    def gather(self, sim: Simulation) -> None:
+        """The rows of the solids' particles in the state now (-1: left the domain), their
+        positions and velocities in float64."""
+        s = sim.state
+        rows = np.flatnonzero(self.is_elastic[s.material])
+        self.rows = np.full(self.count, -1, dtype=np.int64)
+        self.rows[self.e_of_id[s.particle_id[rows]]] = rows
+        self.alive = self.rows >= 0
+        taken = np.where(self.alive, self.rows, 0)
+        self.position = np.where(self.alive[:, None], s.position[taken], self.rest)
+        self.velocity = np.where(self.alive[:, None], s.velocity[taken], 0.0)
+
+    def compute_forces(self, sim: Simulation) -> None:
+        """F, R, the stress and the elastic and zero-energy forces at the current positions."""
+        x = self.position
+        k.deformation_gradients(x, self.alive, self.volume, self.start, self.index, self.grad,
+                                self.correction, self.deformation)
+        k.rotations(self.deformation, self.rotation)
+        moment = [i for i, m in self.methods.items() if m.rotation == "moment"]
+        if moment:
+            members = np.isin(self.material, moment)
+            matrices = np.zeros_like(self.deformation)
+            k.moment_matrices(x, self.rest, self.alive, self.volume, self.start, self.index,
+                              float(sim.support_radius), sim.kernel_kind, matrices)
+            by_moment = np.zeros_like(self.rotation)
+            k.rotations(matrices, by_moment)
+            self.rotation[members] = by_moment[members]
+        k.stresses(self.deformation, self.rotation, self.mu, self.lam, 1.0, self.stress,
+                   self.strain)
+        k.elastic_forces(self.stress, self.correction, self.alive, self.volume, self.start,
+                         self.index, self.grad, self.force)
+        k.zero_energy_forces(x, self.rest, self.deformation, self.alive, self.start,
+                             self.index, self.weight, self.zem, self.central, self.force)
+
+    # ------------------------------------------------------------------ hooks
+    def prepare_particles(self, sim: Simulation) -> None:
+        if not self.ready:
+            self._setup(sim)
+
+    def accelerate(self, sim: Simulation) -> None:
+        """The explicit methods' elastic accelerations f / m (becker2009); the forces of every
+        method are computed here, at the positions of the step."""
+        self.gather(sim)
+        self.compute_forces(sim)
+        explicit = [i for i, m in self.methods.items() if not m.implicit]
+        if not explicit:
+            return
+        chosen = self.alive & np.isin(self.material, explicit) & ~self.clamped
+        rows = self.rows[chosen]
+        sim.state.acceleration[rows] += (self.force[chosen]
+                                         / self.mass[chosen, None]).astype(sim.dtype)
+
+    def time_step_limit(self, sim: Simulation) -> float:
+        materials = self.scene_settings["materials"]
+        return min([float("inf")] + [m.time_step_limit(sim, materials[i])
+                                     for i, m in self.methods.items()])
+
+    def predict_velocity(self, sim: Simulation, dt: float) -> dict:
+        """After v* = v + dt a: the implicit methods' velocities of the step, then the clamped
+        particles' (zero)."""
+        figures: dict = {}
+        implicit = {i: m for i, m in self.methods.items() if m.implicit}
+        if implicit:
+            s = sim.state
+            taken = np.where(self.alive, self.rows, 0)
+            self.velocity = np.where(self.alive[:, None], s.velocity[taken], 0.0)
+            self.velocity[self.clamped] = 0.0
+            for i, method in implicit.items():
+                members = self.alive & (self.material == i)
+                figures.update(method.solve(self, sim, dt, members))
+                chosen = members & ~self.clamped
+                s.velocity[self.rows[chosen]] = self.velocity[chosen].astype(sim.dtype)
+        self._hold_clamped(sim)
+        self.figures = figures
+        return figures
+
+    def correct_velocity(self, sim: Simulation) -> dict | None:
+        """The clamped particles keep their place after the pressure solve too."""
+        self._hold_clamped(sim)
+        return None
+
+    def _hold_clamped(self, sim: Simulation) -> None:
+        held = self.rows[self.clamped & self.alive]
+        sim.state.velocity[held] = 0.0
+
+    def step_figures(self, sim: Simulation) -> dict:
+        return dict(self.figures)
+
+    def update_output(self, sim: Simulation) -> None:
+        """The frames' fields at the current positions: displacement x - X, the von Mises
+        stress of the (rotated) stress and the von Mises equivalent strain."""
+        if not self.ready or self.count == 0:
+            return
+        self.gather(sim)
+        self.compute_forces(sim)
+        s = sim.state
+        live = self.alive
+        rows = self.rows[live]
+        s.displacement[rows] = (self.position[live] - self.rest[live]).astype(sim.dtype)
+        strain = self.strain[live]
+        mu, lam = self.mu[live], self.lam[live]
+        trace = np.trace(strain, axis1=1, axis2=2)
+        dim = sim.dim
+        sigma = 2.0 * mu[:, None, None] * strain + (lam * trace)[:, None, None] * np.eye(dim)
+        s.von_mises_stress[rows] = von_mises(sigma, lam * trace if dim == 2 else None)
+        s.equivalent_strain[rows] = equivalent_strain(strain)
+
+
+def von_mises(sigma: np.ndarray, out_of_plane: np.ndarray | None = None) -> np.ndarray:
+    """sqrt(3/2 s:s), s the deviator of the stress; in 2D (plane strain) with the out-of-plane
+    normal stress ``out_of_plane`` (lambda tr eps)."""
+    dim = sigma.shape[1]
+    full = np.zeros((sigma.shape[0], 3, 3))
+    full[:, :dim, :dim] = sigma
+    if dim == 2 and out_of_plane is not None:
+        full[:, 2, 2] = out_of_plane
+    mean = np.trace(full, axis1=1, axis2=2) / 3.0
+    dev = full - mean[:, None, None] * np.eye(3)
+    return np.sqrt(1.5 * np.sum(dev * dev, axis=(1, 2)))
+
+
+def equivalent_strain(strain: np.ndarray) -> np.ndarray:
+    """sqrt(2/3 e:e), e the deviator of the strain (in 2D with eps_zz = 0, plane strain)."""
+    dim = strain.shape[1]
+    full = np.zeros((strain.shape[0], 3, 3))
+    full[:, :dim, :dim] = strain
+    mean = np.trace(full, axis1=1, axis2=2) / 3.0
+    dev = full - mean[:, None, None] * np.eye(3)
+    return np.sqrt(2.0 / 3.0 * np.sum(dev * dev, axis=(1, 2)))
+
+
+def conjugate_gradient(apply, rhs: np.ndarray, start: np.ndarray, free: np.ndarray,
+                       tolerance: float, max_iterations: int) -> tuple[np.ndarray, int, float]:
+    """Conjugate gradients on A v = rhs over the ``free`` rows (the others keep ``start``'s
+    values); ``apply(v)`` gives A v on all rows. Stops at |r| <= tolerance |rhs| (free rows);
+    returns (v, iterations, relative residual)."""
+    v = start.copy()
+    mask = free[:, None]
+    r = np.where(mask, rhs - apply(v), 0.0)
+    norm_b = np.sqrt(k.masked_dot(rhs, rhs, free))
+    if norm_b == 0.0:
+        norm_b = 1.0
+    rr = k.masked_dot(r, r, free)
+    p = r.copy()
+    iterations = 0
+    while np.sqrt(rr) > tolerance * norm_b and iterations < max_iterations:
+        ap = np.where(mask, apply(p), 0.0)
+        alpha = rr / k.masked_dot(p, ap, free)
+        v += alpha * p
+        r -= alpha * ap
+        new = k.masked_dot(r, r, free)
+        p = r + (new / rr) * p
+        rr = new
+        iterations += 1
+    return v, iterations, float(np.sqrt(rr) / norm_b)
