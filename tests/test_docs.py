@@ -37,7 +37,8 @@ def test_no_description_without_a_key():
 def test_every_key_table_is_read():
     tables = {name for name in dir(scene_module)
               if name.isupper() and name.endswith(("_KEYS", "_COMMON"))}
-    listed = {name for _, name in reference.TABLES}
+    listed = {name for _, name in reference.TABLES} | {
+        name for _, name, *_ in reference.SUB_TABLES}
     assert tables - listed == set(), "add these tables to multisph/scene/reference.py TABLES"
 
 

@@ -545,6 +545,9 @@ ELASTIC_DESCRIPTIONS = {
     "max_iterations": "Most iterations of those solves per step.",
 }
 """The keys of a material's ``elastic`` table (multisph.scene.keys.ELASTIC_KEYS)."""
+SUB_TABLES = [("materials", "ELASTIC_KEYS", ELASTIC_VARIANT, "elastic")]
+"""Tables inside a key of an entry: (section, key table, heading, key), written after the
+section's own keys as ``key.subkey``."""
 
 
 def sections() -> dict[str, list[tuple[str | None, dict]]]:
@@ -569,8 +572,9 @@ def sections() -> dict[str, list[tuple[str | None, dict]]]:
             parts.extend((variant, keys) for variant, keys in table.items())
         else:
             parts.append((None, table))
-    out["materials"].append((ELASTIC_VARIANT, {f"elastic.{key}": spec
-                                               for key, spec in _scene.ELASTIC_KEYS.items()}))
+    for section, name, variant, prefix in SUB_TABLES:
+        out[section].append((variant, {f"{prefix}.{key}": spec
+                                       for key, spec in getattr(_scene, name).items()}))
     for table in _methods.KEYED_TABLES:
         for variant, cls in _table_key_plugins(table).items():
             keys = {key: decl[:3] for key, decl in cls.table_keys[table].items()}

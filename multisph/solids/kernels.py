@@ -149,11 +149,13 @@ def rotations(matrices, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def stresses(deformation, rotation, mu, lam, offset, stress, strain):
+def stresses(deformation, rotation, mu, lam, offset, stress, strain, symmetric=True):
     """eps_e = sym(R_e^T F_e) - offset I and P_e = R_e (2 mu eps + lambda tr(eps) I): the
     corotated linear stress (Becker et al. 2009, eq. 6-7; Peer et al. 2018, eq. 4). ``offset``
     is 1 for the stress of the positions and 0 for the linear operator on velocities
-    (:func:`elastic_operator`). ``strain`` receives eps (in the rotated frame)."""
+    (:func:`elastic_operator`). ``strain`` receives eps (in the rotated frame). Not
+    ``symmetric``: eps = R^T F - offset I, so P = 2 mu (F - R) + lambda tr(eps) R for any R
+    (Kugelstadt et al. 2021, eq. 4-6; the same where R is the polar rotation of F)."""
     n, dim = deformation.shape[0], deformation.shape[1]
     for e in nb.prange(n):
         rf = np.zeros((dim, dim))
@@ -166,7 +168,8 @@ def stresses(deformation, rotation, mu, lam, offset, stress, strain):
         trace = 0.0
         for a in range(dim):
             for b in range(dim):
-                strain[e, a, b] = 0.5 * (rf[a, b] + rf[b, a]) - (offset if a == b else 0.0)
+                value = 0.5 * (rf[a, b] + rf[b, a]) if symmetric else rf[a, b]
+                strain[e, a, b] = value - (offset if a == b else 0.0)
             trace += strain[e, a, a]
         sigma = np.zeros((dim, dim))
         for a in range(dim):

@@ -14,9 +14,22 @@ L_i grad W_ij (their eq. 12-14). So the stretching step
 
 has one matrix per body and dt, factored once (SuperLU through ``scipy.sparse.linalg.splu``,
 with clamped particles as fixed rows) and reused for every step and coordinate; a change of dt
-factors again (``[time] mode = "fixed"`` keeps one factorization). The volume step that
-follows solves (M - dt^2 K_volume) v = M v_stretch + dt f_volume(x) by matrix-free conjugate
-gradients (the lambda part of :mod:`multisph.solids.peer2018`'s operator, rotations held).
+factors again (``[time] mode = "fixed"`` keeps one factorization).
+
+Here that factored matrix preconditions conjugate gradients on the whole linearised implicit
+step, the stretching and volume parts together with the rotations held,
+
+    (M - dt^2 K) v = M v* + dt f(x),
+
+K the operator of :mod:`multisph.solids.peer2018` (with the isotropic zero-energy energy, whose
+Hessian is the one in H), so the step ends where peer2018's does, in fewer iterations. Two
+ways of using the split parts on their own were measured to leave the beam of
+``multisph validate cantilever`` far from its static deflection (26.3 mm at 10 particles
+across, dt = 10 ms, after 3 s): one stretching solve then one volume solve per step (Lie
+splitting) 11 mm, and 3 or 6 alternations per step of the rotations of the step's end
+positions with the stretching solve (Kugelstadt et al. 2018's local-global iteration) 21 and
+25 mm: the constant matrix resists the change of the rotations within a step, and bending is
+nearly all rotation, so the solution creeps.
 """
 
 from __future__ import annotations
@@ -28,7 +41,6 @@ from scipy.sparse.linalg import splu
 
 from multisph.solids import kernels as k
 from multisph.solids.base import ElasticMethod
-from multisph.solids.peer2018 import implicit_solve
 
 
 @nb.njit(cache=True)
@@ -87,6 +99,30 @@ def stretch_matrix(solids, members: np.ndarray) -> sp.csr_matrix:
     return (h + sp.diags(degree) - laplacian).tocsr()
 
 
+def preconditioned_cg(apply, precondition, rhs: np.ndarray, start: np.ndarray,
+                      tolerance: float, max_iterations: int) -> tuple[np.ndarray, int]:
+    """Conjugate gradients on apply(v) = rhs, preconditioned by ``precondition(r)``; stops at
+    |r| <= tolerance |rhs|. Returns (v, iterations)."""
+    v = start
+    r = rhs - apply(v)
+    norm_b = float(np.linalg.norm(rhs)) or 1.0
+    z = precondition(r)
+    p = z.copy()
+    rz = float(np.sum(r * z))
+    iterations = 0
+    while np.linalg.norm(r) > tolerance * norm_b and iterations < max_iterations:
+        ap = apply(p)
+        alpha = rz / float(np.sum(p * ap))
+        v = v + alpha * p
+        r = r - alpha * ap
+        z = precondition(r)
+        new = float(np.sum(r * z))
+        p = z + (new / rz) * p
+        rz = new
+        iterations += 1
+    return v, iterations
+
+
 class Kugelstadt2021(ElasticMethod):
     """Stretching with a factored constant matrix, then an implicit volume step."""
 
@@ -115,30 +151,31 @@ class Kugelstadt2021(ElasticMethod):
                                                                              self._free):
             chosen = np.flatnonzero(free)
             block = self._matrix[chosen][:, chosen]
+            self._block = block.tocsr()
             system = sp.diags(solids.mass[chosen]) + (dt * dt) * block
             self._factor = splu(system.tocsc(), permc_spec="MMD_AT_PLUS_A")
             self._factor_dt, self._free = dt, free.copy()
             self.factorizations += 1
         chosen = np.flatnonzero(free)
         alive = solids.alive & members
-        zero = np.zeros(n)
-        # the stretching and zero-energy force at x (rotations of F)
-        stress = np.empty((n, dim, dim))
-        strain = np.empty((n, dim, dim))
-        stretch = np.empty((n, dim))
-        k.stresses(solids.deformation, solids.rotation, solids.mu, zero, 1.0, stress, strain)
-        k.elastic_forces(stress, solids.correction, alive, solids.volume, solids.start,
-                         solids.index, solids.grad, stretch)
-        k.zero_energy_forces(solids.position, solids.rest, solids.deformation, alive,
-                             solids.start, solids.index, solids.weight, solids.zem,
-                             solids.central, stretch)
-        rhs = solids.mass[chosen, None] * solids.velocity[chosen] + dt * stretch[chosen]
-        solids.velocity[chosen] = self._factor.solve(np.ascontiguousarray(rhs))
-        # the volume step
-        volume_force = np.empty((n, dim))
-        k.stresses(solids.deformation, solids.rotation, zero, solids.lam, 1.0, stress, strain)
-        k.elastic_forces(stress, solids.correction, alive, solids.volume, solids.start,
-                         solids.index, solids.grad, volume_force)
-        figures = implicit_solve(solids, dt, members, zero, solids.lam, zero, volume_force,
-                                 self.settings, "volume_iterations")
-        return {**figures, "factorizations": self.factorizations}
+        mass = solids.mass[chosen, None]
+        dt2 = dt * dt
+        full = np.zeros((n, dim))
+        work = (np.empty((n, dim, dim)), np.empty((n, dim, dim)), np.empty((n, dim, dim)),
+                np.empty((n, dim)))
+
+        def apply(v):
+            full[chosen] = v
+            k.elastic_operator(full, solids.position, solids.rotation, solids.correction,
+                               alive, solids.volume, solids.start, solids.index, solids.grad,
+                               solids.mu, solids.lam, solids.weight, solids.zem,
+                               solids.central, *work)
+            return mass * v - dt2 * work[3][chosen]
+
+        rhs = mass * solids.velocity[chosen] + dt * solids.force[chosen]
+        v, iterations = preconditioned_cg(apply, self._factor.solve, rhs,
+                                          solids.velocity[chosen].copy(),
+                                          self.settings["tolerance"],
+                                          self.settings["max_iterations"])
+        solids.velocity[chosen] = v
+        return {"elastic_iterations": iterations, "factorizations": self.factorizations}

@@ -17,8 +17,8 @@ from multisph.validation.case import CASES, Case, CaseResult, Figure, case
 # case modules, in report order; each registers its case on import
 CASE_MODULES = ("hydrostatic", "poiseuille", "taylor_green", "dam_break", "tall_column",
                 "rest", "lock_exchange", "two_layer", "buoyancy", "drops", "couette", "viscous",
-                "diffusion", "phase_change", "mixture", "mixture_df", "bodies", "maps", "fuzz",
-                "pairs")
+                "diffusion", "phase_change", "mixture", "mixture_df", "bodies", "maps", "solids",
+                "fuzz", "pairs")
 
 
 # the committed report of the full-size runs (in a checkout of the project)

@@ -8,7 +8,6 @@ import numpy as np
 
 from multisph.scene import Scene
 from multisph.simulation import Simulation
-from multisph.solids.base import lame_parameters
 from multisph.validation.case import CaseResult, Figure, case, subplots
 
 # the cantilever of the issue's check: L free, thickness H, rho, E, nu, g
@@ -194,7 +193,6 @@ def plate_run(method: str, across: int, dt: float | None, periods: float = 2.2,
               speed: float = 0.01) -> tuple[np.ndarray, np.ndarray, Simulation]:
     """The plate of Gray et al. 2001 with the first mode's velocity v_y = V c_0 f(x) / f(L)
     (V = ``speed``, c_0 the bar's wave speed), clamped over L / 4, no gravity."""
-    mu, lam = lame_parameters(PLATE_E, PLATE_NU)
     c0 = float(np.sqrt(PLATE_E / 1000.0))
     scene = beam_scene(method, across, youngs_modulus=PLATE_E, poisson_ratio=PLATE_NU,
                        length=PLATE_LENGTH, height=PLATE_HEIGHT, g=0.0,
@@ -211,7 +209,6 @@ def plate_run(method: str, across: int, dt: float | None, periods: float = 2.2,
         sim.step()
         times.append(sim.time)
         tips.append(probe(sim))
-    del mu, lam
     return np.array(times), np.array(tips), sim
 
 
@@ -240,3 +237,176 @@ def run_oscillating_plate(quick: bool) -> CaseResult:
     setup = (f"2D, L = {PLATE_LENGTH} m, H = {PLATE_HEIGHT} m, E = {PLATE_E:g} Pa, nu = "
              f"{PLATE_NU}, rho 1000, clamped over L / 4, V = 0.01 c0, two periods")
     return CaseResult(figures, setup, [("tip displacement", fig)])
+
+
+TORQUE_NOTES = {
+    "becker2009": ("the moment matrix's rotation is not that of F, so the force is no exact "
+                   "energy gradient and angular momentum is not exactly conserved"),
+    "kugelstadt2021": "its zero-energy force (isotropic, for a constant matrix) is not central",
+}
+
+
+def block_scene(dim: int, method: str, size: tuple = (0.1, 0.06, 0.06),
+                radius: float = 0.005) -> dict:
+    """An elastic block at rest, no gravity (the invariance checks)."""
+    return {
+        "simulation": {"dimension": dim, "particle_radius": radius, "gravity": [0.0] * dim},
+        "time": {"mode": "fixed", "dt": 1e-4},
+        "output": {"picture": False},
+        "materials": [{"name": "rubber", "density": 1000.0, "elastic": {
+            "method": method, "youngs_modulus": 1e6, "poisson_ratio": 0.3}}],
+        "fluid_blocks": [{"material": "rubber", "min": [0.0] * dim, "max": list(size[:dim])}],
+    }
+
+
+def moved_solids(sim: Simulation, position: np.ndarray):
+    """The solids' forces and stresses with their particles moved to ``position`` (rows in
+    the solids' numbering)."""
+    solids = sim.elastic
+    sim.state.position[solids.rows] = position
+    solids.gather(sim)
+    solids.compute_forces(sim)
+    return solids
+
+
+def rotation_matrix(dim: int, angle: float) -> np.ndarray:
+    """A rotation by ``angle`` about z (and by 0.3 rad about x in 3D)."""
+    c, s = np.cos(angle), np.sin(angle)
+    if dim == 2:
+        return np.array([[c, -s], [s, c]])
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.3), -np.sin(0.3)],
+                     [0.0, np.sin(0.3), np.cos(0.3)]])
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ tilt
+
+
+@case("elastic_invariance", "Elastic forces: rigid motion, momentum, Hooke's law",
+      "Rigid motions carry no elastic force; pair forces sum to zero; a uniaxial stretch "
+      "gives sigma_xx = E eps (3D) or E / (1 - nu^2) eps (2D, plane strain)", 30.0, 20.0)
+def run_elastic_invariance(quick: bool) -> CaseResult:
+    figures: list[Figure] = []
+    radius = 0.005
+    for dim in (2, 3):
+        for method in ("becker2009", "peer2018", "kugelstadt2021"):
+            sim = Simulation(Scene.from_dict(block_scene(dim, method, radius=radius)))
+            solids = sim.elastic
+            sim.elastic.gather(sim)
+            rest = solids.rest
+            scale = 1e6 * sim.particle_volume / sim.particle_diameter  # E V / d
+            moved = rest @ rotation_matrix(dim, 0.7).T + np.array([0.3, -0.2, 0.1][:dim])
+            force = moved_solids(sim, moved).force
+            figures.append(Figure(f"{dim}D {method}: max |f| under a rigid motion / (E V / d)",
+                                  np.abs(force).max() / scale, 1e-9))
+            rng = np.random.default_rng(1)
+            moved = rest @ rotation_matrix(dim, 0.4).T + 0.1 * sim.particle_diameter * (
+                rng.standard_normal(rest.shape))
+            force = moved_solids(sim, moved).force
+            figures.append(Figure(f"{dim}D {method}: |sum f| / max |f| (random deformation)",
+                                  np.abs(force.sum(axis=0)).max() / np.abs(force).max(), 1e-10))
+            lever = moved - moved.mean(axis=0)
+            torque = (np.sum(lever[:, 0] * force[:, 1] - lever[:, 1] * force[:, 0]) if dim == 2
+                      else np.abs(np.cross(lever, force).sum(axis=0)).max())
+            exact = method == "peer2018"
+            figures.append(Figure(f"{dim}D {method}: |sum x x f| / (max |f| extent)",
+                                  abs(torque) / (np.abs(force).max() * 0.1),
+                                  1e-10 if exact else None,
+                                  note=TORQUE_NOTES.get(method, "")))
+        eps = 1e-3
+        nu = 0.3
+        modulus, lateral = (1e6 / (1 - nu**2), nu / (1 - nu)) if dim == 2 else (1e6, nu)
+        sim = Simulation(Scene.from_dict(block_scene(dim, "peer2018", radius=radius)))
+        sim.elastic.gather(sim)
+        rest = sim.elastic.rest
+        stress = moved_solids(sim, rest * np.array([1 + eps] + [1 - lateral * eps] * (dim - 1)))
+        stress = stress.stress
+        figures.append(Figure(f"{dim}D uniaxial stretch 1e-3: max |sigma_xx / (E' eps) - 1| "
+                              "over all particles", np.abs(stress[:, 0, 0] / (modulus * eps)
+                                                           - 1.0).max(), 0.01))
+        sim.elastic.correction[:] = np.eye(dim)
+        sim.elastic.compute_forces(sim)
+        figures.append(Figure(f"{dim}D the same without the kernel-gradient correction",
+                              np.abs(sim.elastic.stress[:, 0, 0] / (modulus * eps) - 1.0).max(),
+                              note="the free surfaces' stress is wrong without it"))
+    setup = f"blocks 0.1 x 0.06 (x 0.06) m, spacing {2 * radius} m, E = 1 MPa, nu = 0.3"
+    return CaseResult(figures, setup)
+
+
+def floating_scene(radius: float, density: float, method: str = "peer2018",
+                   end_time: float = 3.0) -> dict:
+    """A 2D tank 0.6 m wide, water 0.3 m deep, and an elastic block (E = 1 MPa): of
+    ``density`` below 1000 a plate 0.2 m wide and 6 cm (5 cm below 1 cm spacing) high on the
+    surface (wide, so that it floats upright); of 1000 a 0.1 m square painted into the water
+    at mid-depth."""
+    if density < 1000.0:
+        height = 0.06 if radius >= 0.01 else 0.05
+        block = {"material": "solid", "min": [0.2, 0.3], "max": [0.4, 0.3 + height]}
+    else:
+        block = {"material": "solid", "min": [0.25, 0.1], "max": [0.35, 0.2], "paint": True}
+    return {
+        "name": "elastic_floating",
+        "simulation": {"dimension": 2, "particle_radius": radius, "end_time": end_time},
+        "viscosity": {"method": "xsph", "xsph_factor": 0.01},
+        "output": {"picture": False},
+        "materials": [{"name": "water", "density": 1000.0},
+                      {"name": "solid", "density": density, "elastic": {
+                          "method": method, "youngs_modulus": 1e6, "poisson_ratio": 0.3}}],
+        "fluid_blocks": [{"material": "water", "min": [0.0, 0.0], "max": [0.6, 0.3]}, block],
+        "boundaries": [{"type": "box", "min": [0.0, 0.0], "max": [0.6, 0.6]}],
+    }
+
+
+def floating_run(radius: float, density: float, method: str = "peer2018",
+                 end_time: float = 3.0, average: float = 1.0) -> dict:
+    """The block's draft (light block: water level far from it minus the block's bottom)
+    over its height, or its centroid's drift (neutral block), averaged over the last
+    ``average`` seconds; in particle spacings from the target."""
+    scene = floating_scene(radius, density, method, end_time)
+    sim = Simulation(Scene.from_dict(scene))
+    d = sim.particle_diameter
+    solid = sim.state.material == 1
+    height = float(np.ptp(sim.state.position[solid, 1])) + d
+    start = sim.state.position[solid].astype(np.float64).mean(axis=0)
+    drafts, drifts, times = [], [], []
+    while sim.time < end_time - 1e-12:
+        sim.step()
+        s = sim.state
+        x = s.position.astype(np.float64)
+        solid = s.material == 1
+        water = (s.material == 0) & ((x[:, 0] < 0.12) | (x[:, 0] > 0.48))
+        level = float(np.sort(x[water, 1])[-10:].mean()) + 0.5 * d
+        drafts.append(level - (float(x[solid, 1].min()) - 0.5 * d))
+        drifts.append(np.linalg.norm(x[solid].mean(axis=0) - start))
+        times.append(sim.time)
+    times = np.array(times)
+    late = times > end_time - average
+    return {"draft": float(np.mean(np.array(drafts)[late])), "height": height,
+            "drift": float(np.max(np.array(drifts)[late])), "spacing": d, "times": times,
+            "drafts": np.array(drafts), "drifts": np.array(drifts), "sim": sim}
+
+
+@case("elastic_floating", "Elastic blocks in water: a light plate floats, a neutral block "
+      "stays", "Archimedes: draft / height = rho_solid / rho_water", 600.0, 120.0)
+def run_elastic_floating(quick: bool) -> CaseResult:
+    figures: list[Figure] = []
+    fig, axis = subplots(figsize=(7.0, 4.0))
+    radius = 0.01 if quick else 0.005
+    for method in ("peer2018", "kugelstadt2021") if not quick else ("peer2018",):
+        light = floating_run(radius, 500.0, method)
+        error = (light["draft"] - 0.5 * light["height"]) / light["spacing"]
+        figures.append(Figure(f"{method}: plate of 500 kg/m^3, mean draft over the last 1 s - "
+                              "H / 2, in spacings", error, 0.5, "abs<",
+                              note=f"draft {light['draft'] * 1e3:.1f} mm, H "
+                              f"{light['height'] * 1e3:.0f} mm"))
+        axis.plot(light["times"], light["drafts"] / light["height"],
+                  label=f"{method}, 500 kg/m^3: draft / H")
+        neutral = floating_run(radius, 1000.0, method)
+        figures.append(Figure(f"{method}: neutral block (1000 kg/m^3), largest centroid drift "
+                              "in the last 1 s, in spacings", neutral["drift"]
+                              / neutral["spacing"], 0.5, "<"))
+    axis.axhline(0.5, color="k", lw=0.8, ls="--")
+    axis.set_xlabel("t (s)")
+    axis.set_ylabel("draft / height")
+    axis.legend(fontsize=7)
+    fig.tight_layout()
+    setup = (f"2D tank 0.6 m, water 0.3 m deep, spacing {2 * radius} m, E = 1 MPa, nu = 0.3, "
+             "DFSPH, density contrast, 3 s")
+    return CaseResult(figures, setup, [("draft", fig)])
