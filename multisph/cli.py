@@ -210,6 +210,8 @@ def describe(scene: Scene) -> list[str]:
     for material, count in zip(s["materials"], counts, strict=False):
         lines.append(f"  {material['name']}: {int(count)} "
                      f"(rest density {material['density']:g} kg/m^3)")
+    if sim.elastic is not None:
+        lines += [f"  {line}" for line in sim.elastic.summary(sim)]
     lines.append(f"boundary particles: {n_boundary}")
     lines += [f"boundary {line}" for line in sim.volume_maps.summary()]
     lines += [f"body {line}" for line in sim.bodies.summary()]
@@ -229,11 +231,14 @@ def describe(scene: Scene) -> list[str]:
     # Initial time step: the simulation's own rule, for the initial speed plus one step of
     # gravity (the non-pressure accelerations other than gravity need neighbours).
     limit = min(sim.viscosity.time_step_limit(sim), sim.solver.time_step_limit(sim))
+    elastic = sim.elastic.time_step_limit(sim) if sim.elastic is not None else float("inf")
     sim.state.acceleration[:] = sim.gravity
     dt = sim.choose_time_step()
     how = "fixed" if s["time"]["mode"] == "fixed" else "CFL"
     if limit < float("inf") and dt == limit:
         how += f", capped by the {s['pressure']['solver']}/viscosity stability limit"
+    elif elastic < float("inf") and dt == elastic:
+        how += ", capped by the explicit elastic limit 0.4 d / c_p"
     end_time = s["simulation"]["end_time"]
     lines.append(f"initial time step estimate: {dt:.4g} s ({how}); end time {end_time:g} s "
                  f"(at least {math.ceil(end_time / dt - 1e-9)} steps at this step), "

@@ -294,6 +294,28 @@ class ElasticSolids(Effect):
     def step_figures(self, sim: Simulation) -> dict:
         return dict(self.figures)
 
+    def summary(self, sim: Simulation) -> list[str]:
+        """One line per elastic material for ``multisph info``: method, E, nu, the wave speed
+        and the explicit step limit, bodies and clamped particles."""
+        if not self.ready:
+            self._setup(sim)
+        lines = []
+        block = np.asarray(sim.source_block)[self.ids]
+        for i, method in self.methods.items():
+            material = self.scene_settings["materials"][i]
+            el = material["elastic"]
+            members = self.material == i
+            limit = method.time_step_limit(sim, material)
+            bodies = int(np.unique(block[members]).size)
+            step = (f", explicit step limit 0.4 d / c_p = {limit:.3g} s"
+                    if limit < float("inf") else ", implicit")
+            lines.append(f"{material['name']}: elastic, {el['method']}, E = "
+                         f"{el['youngs_modulus']:g} Pa, nu = {el['poisson_ratio']:g}, c_p = "
+                         f"{wave_speed(material):.4g} m/s{step}; "
+                         f"{bodies} {'body' if bodies == 1 else 'bodies'}, "
+                         f"{int(np.sum(self.clamped & members))} clamped particles")
+        return lines
+
     def update_output(self, sim: Simulation) -> None:
         """The frames' fields at the current positions: displacement x - X, the von Mises
         stress of the (rotated) stress and the von Mises equivalent strain."""

@@ -69,28 +69,34 @@ def _corrected(correction, e, grad, p, dim, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def deformation_gradients(x, alive, volume, start, index, grad, correction, out):
-    """F_e = sum_j V_j (x_j - x_e) (L_e grad W(X_e - X_j))^T (Peer et al. 2018, eq. 10; the
-    tutorial's eq. 97); the identity for particles that have left."""
-    n, dim = x.shape
+def material_gradients(values, alive, volume, start, index, grad, correction, dead_identity,
+                       out):
+    """G_e = sum_j V_j (q_j - q_e) (L_e grad W(X_e - X_j))^T of a field q on the particles:
+    the deformation gradient F_e of the positions (Peer et al. 2018, eq. 10; the tutorial's
+    eq. 97) or its rate of the velocities; the identity (``dead_identity``) or zero for
+    particles that have left."""
+    n, dim = values.shape
     for e in nb.prange(n):
         a_ej = np.zeros(dim)
         for a in range(dim):
             for b in range(dim):
-                out[e, a, b] = 1.0 if a == b else 0.0
+                out[e, a, b] = 1.0 if (a == b and dead_identity and not alive[e]) else 0.0
         if not alive[e]:
             continue
-        for a in range(dim):
-            out[e, a, a] = 0.0
         for p in range(start[e], start[e + 1]):
             j = index[p]
             if not alive[j]:
                 continue
             _corrected(correction, e, grad, p, dim, a_ej)
             for a in range(dim):
-                d = volume[j] * (x[j, a] - x[e, a])
+                d = volume[j] * (values[j, a] - values[e, a])
                 for b in range(dim):
                     out[e, a, b] += d * a_ej[b]
+
+
+def deformation_gradients(x, alive, volume, start, index, grad, correction, out):
+    """F_e of the positions x (:func:`material_gradients`); the identity where left."""
+    material_gradients(x, alive, volume, start, index, grad, correction, True, out)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -255,27 +261,10 @@ def zero_energy_forces(x, rest, deformation, alive, start, index, weight, stiffn
                     out[e, a] += k * error[a]
 
 
-@nb.njit(cache=True, parallel=True)
 def velocity_gradients(v, alive, volume, start, index, grad, correction, out):
-    """F_e(v) = sum_j V_j (v_j - v_e) (L_e grad W(X_e - X_j))^T: the deformation gradient's
-    rate, the linear part of F in the positions (:func:`elastic_operator`)."""
-    n, dim = v.shape
-    for e in nb.prange(n):
-        a_ej = np.zeros(dim)
-        for a in range(dim):
-            for b in range(dim):
-                out[e, a, b] = 0.0
-        if not alive[e]:
-            continue
-        for p in range(start[e], start[e + 1]):
-            j = index[p]
-            if not alive[j]:
-                continue
-            _corrected(correction, e, grad, p, dim, a_ej)
-            for a in range(dim):
-                d = volume[j] * (v[j, a] - v[e, a])
-                for b in range(dim):
-                    out[e, a, b] += d * a_ej[b]
+    """F_e(v): the deformation gradient's rate, the linear part of F in the positions
+    (:func:`material_gradients`; zero where left)."""
+    material_gradients(v, alive, volume, start, index, grad, correction, False, out)
 
 
 @nb.njit(cache=True, parallel=True)
