@@ -86,11 +86,11 @@ LOG_COLUMNS = ("frame", "time", "step", "dt", "particles", "removed", "mean_dens
                "compression_percent", "max_speed", "mean_pressure_iterations",
                "mean_divergence_iterations", "unconverged_solves", "mean_viscosity_iterations",
                "mean_scalar_substeps", "phase_switches", "mixture_repaired_particles",
-               "mixture_repaired_volume")
+               "mixture_repaired_volume", "mean_elastic_iterations", "unconverged_elastic_solves")
 # figures of the steps that log.csv sums over a frame's steps (the effects' step_figures);
-# mean_scalar_substeps is their mean per step
+# mean_scalar_substeps and mean_elastic_iterations are their means per step
 _SUMMED = ("scalar_substeps", "phase_switches", "mixture_repaired_particles",
-           "mixture_repaired_volume")
+           "mixture_repaired_volume", "elastic_iterations", "elastic_unconverged")
 # Settings that a checkpoint's arrays depend on: a resume with other values is refused.
 _INCOMPATIBLE = (("simulation", "dimension"), ("simulation", "particle_radius"),
                  ("simulation", "precision"))
@@ -173,6 +173,7 @@ class _Run:
         self.stats = self._empty_stats()
         self.frames_written = 0
         self.unconverged = 0  # pressure solves of this call that stopped above tolerance
+        self.elastic_unconverged = 0  # the same for the elastic solids' solves
 
     # ----------------------------------------------------------------- helpers
     @staticmethod
@@ -332,7 +333,8 @@ class _Run:
                 str(self.stats["unconverged_solves"]), f"{mean('viscosity_iterations'):.4g}",
                 f"{mean('scalar_substeps'):.4g}", str(self.stats["phase_switches"]),
                 str(self.stats["mixture_repaired_particles"]),
-                f"{self.stats['mixture_repaired_volume']:.6g}"]
+                f"{self.stats['mixture_repaired_volume']:.6g}",
+                f"{mean('elastic_iterations'):.4g}", str(int(self.stats["elastic_unconverged"]))]
 
     # ---------------------------------------------------------------- outputs
     def write_boundary(self) -> None:
@@ -455,6 +457,7 @@ class _Run:
             self.stats["viscosity_iterations"] += int(info.get("viscosity_iterations", 0))
             for key in _SUMMED:
                 self.stats[key] += info.get(key, 0)
+            self.elastic_unconverged += info.get("elastic_unconverged", 0)
             if not info.get("converged", True):
                 self.stats["unconverged_solves"] += 1
                 self.unconverged += 1
@@ -569,6 +572,12 @@ def _run_locked(run: _Run, sim: Simulation, resume: bool, progress: bool,
         if run.unconverged > 1:
             run.warn(f"{run.unconverged} of {steps} pressure solves stopped at max_iterations "
                      "above their tolerance (log.csv: unconverged_solves)")
+        if run.elastic_unconverged:
+            run.warn(f"{run.elastic_unconverged} of {steps} elastic solves stopped at "
+                     "elastic.max_iterations above their tolerance (log.csv: "
+                     "unconverged_elastic_solves); raise max_iterations, shorten the step or "
+                     "use method = \"kugelstadt2021\", whose iterations do not grow with the "
+                     "resolution")
     except KeyboardInterrupt:
         raise RunInterrupted(f"interrupted at t = {sim.time:.6g} s; {run.last_good()}; "
                              "continue with --resume") from None

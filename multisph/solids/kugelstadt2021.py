@@ -100,9 +100,9 @@ def stretch_matrix(solids, members: np.ndarray) -> sp.csr_matrix:
 
 
 def preconditioned_cg(apply, precondition, rhs: np.ndarray, start: np.ndarray,
-                      tolerance: float, max_iterations: int) -> tuple[np.ndarray, int]:
+                      tolerance: float, max_iterations: int) -> tuple[np.ndarray, int, bool]:
     """Conjugate gradients on apply(v) = rhs, preconditioned by ``precondition(r)``; stops at
-    |r| <= tolerance |rhs|. Returns (v, iterations)."""
+    |r| <= tolerance |rhs|. Returns (v, iterations, converged)."""
     v = start
     r = rhs - apply(v)
     norm_b = float(np.linalg.norm(rhs)) or 1.0
@@ -120,7 +120,7 @@ def preconditioned_cg(apply, precondition, rhs: np.ndarray, start: np.ndarray,
         p = z + (new / rz) * p
         rz = new
         iterations += 1
-    return v, iterations
+    return v, iterations, bool(np.linalg.norm(r) <= tolerance * norm_b)
 
 
 class Kugelstadt2021(ElasticMethod):
@@ -173,9 +173,10 @@ class Kugelstadt2021(ElasticMethod):
             return mass * v - dt2 * work[3][chosen]
 
         rhs = mass * solids.velocity[chosen] + dt * solids.force[chosen]
-        v, iterations = preconditioned_cg(apply, self._factor.solve, rhs,
+        v, iterations, converged = preconditioned_cg(apply, self._factor.solve, rhs,
                                           solids.velocity[chosen].copy(),
                                           self.settings["tolerance"],
                                           self.settings["max_iterations"])
         solids.velocity[chosen] = v
-        return {"elastic_iterations": iterations, "factorizations": self.factorizations}
+        return {"elastic_iterations": iterations, "elastic_unconverged": int(not converged),
+                "factorizations": self.factorizations}

@@ -44,7 +44,7 @@ def implicit_solve(solids, dt: float, members: np.ndarray, mu, lam, zem, force,
     n, dim = solids.velocity.shape
     free = members & ~solids.clamped
     if not free.any():
-        return {figure: 0}
+        return {figure: 0, "elastic_unconverged": 0}
     work_f = np.empty((n, dim, dim))
     work_p = np.empty((n, dim, dim))
     work_e = np.empty((n, dim, dim))
@@ -60,7 +60,8 @@ def implicit_solve(solids, dt: float, members: np.ndarray, mu, lam, zem, force,
         return mass * v - dt2 * out
 
     rhs = mass * solids.velocity + dt * force
-    v, iterations, _ = conjugate_gradient(apply, rhs, solids.velocity, free,
-                                          settings["tolerance"], settings["max_iterations"])
+    v, iterations, residual = conjugate_gradient(apply, rhs, solids.velocity, free,
+                                                 settings["tolerance"],
+                                                 settings["max_iterations"])
     solids.velocity[free] = v[free]
-    return {figure: iterations}
+    return {figure: iterations, "elastic_unconverged": int(residual > settings["tolerance"])}

@@ -123,11 +123,14 @@ def run_cantilever(quick: bool) -> CaseResult:
         for across in resolutions:
             # dt = 10 ms damps the swing within the 3 s (implicit Euler at omega dt = 0.25):
             # the end is the static deflection
-            times, tips, _ = tip_history(beam_scene(method, across, dt=0.01, end_time=3.0))
+            times, tips, sim = tip_history(beam_scene(method, across, dt=0.01, end_time=3.0,
+                                                      max_iterations=5000))
             static = -float(np.mean(tips[times > 2.5]))
             figures.append(Figure(f"{method}, {across} across: static tip deflection / "
                                   "Euler-Bernoulli - 1", static / target - 1.0, 0.05, "abs<",
-                                  note=f"{static * 1e3:.2f} mm against {target * 1e3:.2f} mm"))
+                                  note=f"{static * 1e3:.2f} mm against {target * 1e3:.2f} mm; "
+                                  f"{sim.last_step.get('elastic_iterations', 0)} CG iterations "
+                                  "in the last step"))
             if method == "peer2018":
                 left.plot(times, -tips * 1e3, label=f"{method}, {across} across, dt 10 ms")
     for across in resolutions:
