@@ -253,3 +253,32 @@ def test_two_blocks_are_two_bodies():
     owner = np.repeat(np.arange(solids.count), np.diff(solids.start))
     left = solids.rest[:, 0] < 0.1
     assert np.all(left[owner] == left[solids.index])  # no bond across the blocks
+
+
+def test_a_solid_gets_a_surface_mesh_per_frame_that_follows_it(tmp_path):
+    """``multisph export --format surface`` gives each elastic material its closed surface per
+    frame (the liquid-surface reconstruction per material): a 3D block moving at 0.5 m/s
+    without gravity has its volume (within 5 %) and its surface's centroid moves with it."""
+    import trimesh
+
+    from multisph import cli
+    from multisph.runner import run_scene
+
+    scene = solid_scene(3, "peer2018", radius=0.005, size=(0.1, 0.1, 0.1), dt=1e-3)
+    scene["fluid_blocks"][0]["velocity"] = [0.5, 0.0, 0.0]
+    scene["simulation"].update(end_time=0.04, domain_min=[-0.1] * 3, domain_max=[0.3] * 3)
+    scene["output"] = {"fps": 50, "picture": False}
+    run_scene(Scene.from_dict(scene), tmp_path / "run", progress=False)
+    assert cli.main(["export", str(tmp_path / "run"), "--format", "surface",
+                     "--out", str(tmp_path / "out")]) == 0
+    files = sorted((tmp_path / "out" / "surface").glob("*_rubber.obj"))
+    assert len(files) == 3
+    meshes = [trimesh.load(path, process=True) for path in files]
+    sim = Simulation(Scene.from_dict(scene))
+    volume = sim.state.count * sim.particle_volume  # 10 x 10 x 10
+    for mesh in meshes:
+        assert mesh.is_watertight
+        assert abs(mesh.volume / volume - 1.0) < 0.05
+    moved = meshes[-1].centroid - meshes[0].centroid
+    assert moved[0] == pytest.approx(0.5 * 0.04, rel=0.05)
+    assert abs(moved[1]) < 1e-3 and abs(moved[2]) < 1e-3
