@@ -32,12 +32,12 @@ benchmarks/results/elastic_beam_r0.02.json.
 SPlisHSPlasH's Peer 2018 blows up on this beam at the scene's 5 ms: it adds the zero-energy force
 (alpha E) to the right-hand side explicitly, outside its implicit matrix (Elasticity_Peer2018::
 computeRHS / matrixVecProd), and at alpha 0.1 the speeds grow tenfold a step from about step 10
-(with alpha 0, or at dt 1 ms, it runs); ``--splash-peer-dt 0.001`` runs it at a step where it
-holds, to compare by wall seconds per simulated second. SPlisHSPlasH's Becker 2009 has no step
-limit of its own (NaN within 0.1 s at 1 ms); it runs at multisph's 0.4 d / c_p. Two more
-differences of the peer's scene, kept as Beam_2D has them: Kugelstadt 2021 takes the 15 nearest
-neighbours (``maxNeighbors``; ``--max-neighbors -1`` takes all, as multisph does) and its alpha
-scales mu where Peer's and Becker's scale E, and SPlisHSPlasH runs its standard viscosity
+(with alpha 0 it held over 25 steps, at dt 1 ms over 0.1 s); ``--splash-peer-dt 0.001`` runs it
+at a step where it holds, to compare by wall seconds per simulated second. SPlisHSPlasH's Becker
+2009 has no step limit of its own (NaN within 0.1 s at 1 ms); it runs at multisph's 0.4 d / c_p.
+Three more differences of the peer's scene, kept as Beam_2D has them: Kugelstadt 2021 takes the
+15 nearest neighbours (``maxNeighbors``; ``--max-neighbors -1`` takes all, as multisph does), its
+alpha scales mu where Peer's and Becker's scale E, and SPlisHSPlasH runs its standard viscosity
 (0.01), multisph none.
 """
 
