@@ -119,27 +119,28 @@ def run_cantilever(quick: bool) -> CaseResult:
     target = cantilever_deflection(modulus)
     frequency = cantilever_frequency(modulus)
     resolutions = (10,) if quick else (10, 20)
-    for method in ("peer2018", "kugelstadt2021"):
-        for across in resolutions:
-            # dt = 10 ms damps the swing within the 3 s (implicit Euler at omega dt = 0.25):
-            # the end is the static deflection
-            times, tips, sim = tip_history(beam_scene(method, across, dt=0.01, end_time=3.0,
-                                                      max_iterations=5000))
-            static = -float(np.mean(tips[times > 2.5]))
-            figures.append(Figure(f"{method}, {across} across: static tip deflection / "
-                                  "Euler-Bernoulli - 1", static / target - 1.0, 0.05, "abs<",
-                                  note=f"{static * 1e3:.2f} mm against {target * 1e3:.2f} mm; "
-                                  f"{sim.last_step.get('elastic_iterations', 0)} CG iterations "
-                                  "in the last step"))
-            if method == "peer2018":
-                left.plot(times, -tips * 1e3, label=f"{method}, {across} across, dt 10 ms")
-    for across in resolutions:
-        times, tips, _ = tip_history(beam_scene("peer2018", across, dt=1e-3, end_time=0.8))
+    # peer2018's unpreconditioned CG needs thousands of iterations per 10 ms step at 20 across;
+    # kugelstadt2021 reaches the same state (within 0.2 % at 10 across) in about 50
+    runs = [("peer2018", 10), *(("kugelstadt2021", across) for across in resolutions)]
+    for method, across in runs:
+        # dt = 10 ms damps the swing within the 3 s (implicit Euler at omega dt = 0.25):
+        # the end is the static deflection
+        times, tips, sim = tip_history(beam_scene(method, across, dt=0.01, end_time=3.0,
+                                                  max_iterations=5000))
+        static = -float(np.mean(tips[times > 2.5]))
+        figures.append(Figure(f"{method}, {across} across: static tip deflection / "
+                              "Euler-Bernoulli - 1", static / target - 1.0, 0.05, "abs<",
+                              note=f"{static * 1e3:.2f} mm against {target * 1e3:.2f} mm; "
+                              f"{sim.last_step.get('elastic_iterations', 0)} CG iterations "
+                              "in the last step"))
+        left.plot(times, -tips * 1e3, label=f"{method}, {across} across, dt 10 ms")
+    for method, across in [("peer2018", 10), *(("kugelstadt2021", a) for a in resolutions[1:])]:
+        times, tips, _ = tip_history(beam_scene(method, across, dt=1e-3, end_time=0.8))
         period, mean = oscillation(times, -tips)
-        figures.append(Figure(f"peer2018, {across} across, dt = 1 ms: first frequency / "
+        figures.append(Figure(f"{method}, {across} across, dt = 1 ms: first frequency / "
                               "Euler-Bernoulli - 1", 1.0 / period / frequency - 1.0, 0.05,
                               "abs<", note=f"{1.0 / period:.3f} Hz against {frequency:.3f} Hz"))
-        right.plot(times, -tips * 1e3, label=f"peer2018, {across} across, dt 1 ms")
+        right.plot(times, -tips * 1e3, label=f"{method}, {across} across, dt 1 ms")
     # becker2009 (explicit) on a softer beam that stays below 2 % of L
     soft = 2e8
     soft_modulus = plane_strain_modulus(soft, BEAM_NU, 2)
@@ -224,7 +225,7 @@ def run_oscillating_plate(quick: bool) -> CaseResult:
     expected = plate_period()
     runs = [("becker2009", 10, None), ("peer2018", 10, 2e-4), ("kugelstadt2021", 10, 2e-4)]
     if not quick:
-        runs += [("peer2018", 20, 2e-4)]
+        runs += [("kugelstadt2021", 20, 2e-4)]
     for method, across, dt in runs:
         times, tips, sim = plate_run(method, across, dt)
         period, _ = oscillation(times, tips)
