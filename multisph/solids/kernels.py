@@ -154,39 +154,37 @@ def rotations(matrices, out):
         _polar_rotation(np.ascontiguousarray(matrices[e]), dim, out[e])
 
 
+@nb.njit(cache=True, inline="always")
+def _product(first, second, dim, transpose_first, out):
+    """out = first second, or first^T second (small dense matrices)."""
+    for a in range(dim):
+        for b in range(dim):
+            s = 0.0
+            for c in range(dim):
+                s += (first[c, a] if transpose_first else first[a, c]) * second[c, b]
+            out[a, b] = s
+
+
 @nb.njit(cache=True, parallel=True)
-def stresses(deformation, rotation, mu, lam, offset, stress, strain, symmetric=True):
+def stresses(deformation, rotation, mu, lam, offset, stress, strain):
     """eps_e = sym(R_e^T F_e) - offset I and P_e = R_e (2 mu eps + lambda tr(eps) I): the
     corotated linear stress (Becker et al. 2009, eq. 6-7; Peer et al. 2018, eq. 4). ``offset``
     is 1 for the stress of the positions and 0 for the linear operator on velocities
-    (:func:`elastic_operator`). ``strain`` receives eps (in the rotated frame). Not
-    ``symmetric``: eps = R^T F - offset I, so P = 2 mu (F - R) + lambda tr(eps) R for any R
-    (Kugelstadt et al. 2021, eq. 4-6; the same where R is the polar rotation of F)."""
+    (:func:`elastic_operator`). ``strain`` receives eps (in the rotated frame)."""
     n, dim = deformation.shape[0], deformation.shape[1]
     for e in nb.prange(n):
         rf = np.zeros((dim, dim))
-        for a in range(dim):
-            for b in range(dim):
-                s = 0.0
-                for c in range(dim):
-                    s += rotation[e, c, a] * deformation[e, c, b]
-                rf[a, b] = s
+        _product(rotation[e], deformation[e], dim, True, rf)
         trace = 0.0
         for a in range(dim):
             for b in range(dim):
-                value = 0.5 * (rf[a, b] + rf[b, a]) if symmetric else rf[a, b]
-                strain[e, a, b] = value - (offset if a == b else 0.0)
+                strain[e, a, b] = 0.5 * (rf[a, b] + rf[b, a]) - (offset if a == b else 0.0)
             trace += strain[e, a, a]
         sigma = np.zeros((dim, dim))
         for a in range(dim):
             for b in range(dim):
                 sigma[a, b] = 2.0 * mu[e] * strain[e, a, b] + (lam[e] * trace if a == b else 0.0)
-        for a in range(dim):
-            for b in range(dim):
-                s = 0.0
-                for c in range(dim):
-                    s += rotation[e, a, c] * sigma[c, b]
-                stress[e, a, b] = s
+        _product(rotation[e], sigma, dim, False, stress[e])
 
 
 @nb.njit(cache=True, parallel=True)
@@ -201,12 +199,7 @@ def elastic_forces(stress, correction, alive, volume, start, index, grad, out):
         if not alive[e]:
             continue
         pl = np.zeros((dim, dim))
-        for a in range(dim):
-            for b in range(dim):
-                s = 0.0
-                for c in range(dim):
-                    s += stress[e, a, c] * correction[e, c, b]
-                pl[a, b] = s
+        _product(stress[e], correction[e], dim, False, pl)
         for p in range(start[e], start[e + 1]):
             j = index[p]
             if not alive[j]:
