@@ -111,7 +111,7 @@ def oscillation(times: np.ndarray, values: np.ndarray) -> tuple[float, float]:
 
 @case("cantilever", "Cantilever under its own weight: deflection and first frequency",
       "Euler-Bernoulli beam theory: q L^4 / (8 E' I) and (1.8751^2 / 2 pi) sqrt(E' I / "
-      "(rho A L^4)), E' = E / (1 - nu^2) (2D, plane strain)", 900.0, 150.0)
+      "(rho A L^4)), E' = E / (1 - nu^2) (2D, plane strain)", 240.0, 150.0)
 def run_cantilever(quick: bool) -> CaseResult:
     figures: list[Figure] = []
     fig, (left, right) = subplots(1, 2, figsize=(11.0, 4.2))
@@ -218,7 +218,7 @@ def plate_run(method: str, across: int, dt: float | None, periods: float = 2.2,
 
 @case("oscillating_plate", "Oscillating plate (Gray, Monaghan & Swift 2001)",
       "Gray, Monaghan & Swift 2001, CMAME 190: period 2 pi / omega of the first mode, "
-      "0.254 s", 600.0, 120.0)
+      "0.254 s", 300.0, 120.0)
 def run_oscillating_plate(quick: bool) -> CaseResult:
     figures: list[Figure] = []
     fig, axis = subplots(figsize=(7.0, 4.0))
@@ -285,7 +285,7 @@ def rotation_matrix(dim: int, angle: float) -> np.ndarray:
 
 @case("elastic_invariance", "Elastic forces: rigid motion, momentum, Hooke's law",
       "Rigid motions carry no elastic force; pair forces sum to zero; a uniaxial stretch "
-      "gives sigma_xx = E eps (3D) or E / (1 - nu^2) eps (2D, plane strain)", 30.0, 20.0)
+      "gives sigma_xx = E eps (3D) or E / (1 - nu^2) eps (2D, plane strain)", 5.0, 5.0)
 def run_elastic_invariance(quick: bool) -> CaseResult:
     figures: list[Figure] = []
     radius = 0.005
@@ -388,7 +388,7 @@ def floating_run(radius: float, density: float, method: str = "peer2018",
 
 
 @case("elastic_floating", "Elastic blocks in water: a light plate floats, a neutral block "
-      "stays", "Archimedes: draft / height = rho_solid / rho_water", 600.0, 120.0)
+      "stays", "Archimedes: draft / height = rho_solid / rho_water", 60.0, 20.0)
 def run_elastic_floating(quick: bool) -> CaseResult:
     figures: list[Figure] = []
     fig, axis = subplots(figsize=(7.0, 4.0))

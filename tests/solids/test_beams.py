@@ -32,7 +32,8 @@ def test_cantilever_sags_as_beam_theory_says():
     """peer2018 and kugelstadt2021 at 10 particles across: the tip deflection is 7.0 % above
     Euler-Bernoulli's 24.6 mm (plane strain; about 1.5 % of it is the shear deflection that the
     theory leaves out, the rest the first-order gradient at the outer fibres,
-    docs/methods.md), within 8 %, and both methods end in the same state (within 0.5 %)."""
+    docs/methods.md), within 8 %, and both methods end in the same state (within 0.5 %). At 20
+    across (multisph validate cantilever) it is 3.9 %, within the issue's 5 %."""
     target = cantilever_deflection(plane_strain_modulus(BEAM_E, BEAM_NU, 2))
     peer = static_tip("peer2018")
     kugelstadt = static_tip("kugelstadt2021")
