@@ -177,10 +177,11 @@ class ElasticSolids(Effect):
             self.index = np.zeros(0, dtype=np.int64)
         pair_count = self.index.size
         self.grad = np.zeros((pair_count, dim))
+        self.kernel = np.zeros(pair_count)
         self.weight = np.zeros(pair_count)
         self.correction = np.zeros((n, dim, dim))
         k.reference_pairs(rest, self.volume, self.start, self.index, float(h),
-                          sim.kernel_kind, self.grad, self.weight, self.correction)
+                          sim.kernel_kind, self.grad, self.kernel, self.weight, self.correction)
         self.mu = np.zeros(n)
         self.lam = np.zeros(n)
         self.zem = np.zeros(n)
@@ -223,16 +224,16 @@ class ElasticSolids(Effect):
         x = self.position
         k.deformation_gradients(x, self.alive, self.volume, self.start, self.index, self.grad,
                                 self.correction, self.deformation)
-        k.rotations(self.deformation, self.rotation)
+        # one polar decomposition per particle: of F, or of Becker's moment matrix A
         moment = [i for i, m in self.methods.items() if m.rotation == "moment"]
+        matrices = self.deformation
         if moment:
             members = np.isin(self.material, moment)
             matrices = np.zeros_like(self.deformation)
             k.moment_matrices(x, self.rest, self.alive, self.volume, self.start, self.index,
-                              float(sim.support_radius), sim.kernel_kind, matrices)
-            by_moment = np.zeros_like(self.rotation)
-            k.rotations(matrices, by_moment)
-            self.rotation[members] = by_moment[members]
+                              self.kernel, matrices)
+            matrices[~members] = self.deformation[~members]
+        k.rotations(matrices, self.rotation)
         k.stresses(self.deformation, self.rotation, self.mu, self.lam, 1.0, self.stress,
                    self.strain)
         k.elastic_forces(self.stress, self.correction, self.alive, self.volume, self.start,

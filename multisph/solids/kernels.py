@@ -31,8 +31,9 @@ from multisph.kernels import kernel_gradient_factor, kernel_value
 
 
 @nb.njit(cache=True, parallel=True)
-def reference_pairs(rest, volume, start, index, h, kind, grad, weight, correction):
-    """The reference pairs' kernel gradients grad W(X_e - X_j), the zero-energy weights
+def reference_pairs(rest, volume, start, index, h, kind, grad, value, weight, correction):
+    """The reference pairs' kernel gradients grad W(X_e - X_j), kernel values W(X_ej), the
+    zero-energy weights
     w_ej = V_e V_j W(X_ej) / |X_ej|^2 and the gradient corrections L_e (Bonet & Lok 1999,
     eq. 44; the pseudo-inverse where a particle's neighbours span fewer dimensions)."""
     n, dim = rest.shape
@@ -48,7 +49,8 @@ def reference_pairs(rest, volume, start, index, h, kind, grad, weight, correctio
             factor = kernel_gradient_factor(r, h, kind, dim)
             for a in range(dim):
                 grad[p, a] = factor * (rest[e, a] - rest[j, a])
-            weight[p] = volume[e] * volume[j] * kernel_value(r, h, kind, dim) / r2
+            value[p] = kernel_value(r, h, kind, dim)
+            weight[p] = volume[e] * volume[j] * value[p] / r2
             for a in range(dim):
                 for b in range(dim):
                     m[a, b] += volume[j] * (rest[j, a] - rest[e, a]) * grad[p, b]
@@ -100,10 +102,10 @@ def deformation_gradients(x, alive, volume, start, index, grad, correction, out)
 
 
 @nb.njit(cache=True, parallel=True)
-def moment_matrices(x, rest, alive, volume, start, index, h, kind, out):
+def moment_matrices(x, rest, alive, volume, start, index, value, out):
     """A_e = sum_j V_j W(X_ej) (x_j - x_e) (X_j - X_e)^T, whose rotation is the body's local
     rotation (Becker, Ihmsen & Teschner 2009, "Corotated SPH for deformable solids", eq. 5;
-    volumes instead of masses, which only scales A)."""
+    volumes instead of masses, which only scales A); ``value`` the pairs' W(X_ej)."""
     n, dim = x.shape
     for e in nb.prange(n):
         for a in range(dim):
@@ -115,11 +117,7 @@ def moment_matrices(x, rest, alive, volume, start, index, h, kind, out):
             j = index[p]
             if not alive[j]:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                d = rest[j, a] - rest[e, a]
-                r2 += d * d
-            w = volume[j] * kernel_value(np.sqrt(r2), h, kind, dim)
+            w = volume[j] * value[p]
             for a in range(dim):
                 for b in range(dim):
                     out[e, a, b] += w * (x[j, a] - x[e, a]) * (rest[j, b] - rest[e, b])
