@@ -188,7 +188,7 @@ def pressure_dfsph_update(sim, velocity, k, dt, pairs):
     f, s = sim.fields, sim.state
     return dfsph_jacobi_update(velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs,
                                sim.boundary.velocity, dt, True, True, 20, 1.0, k,
-                               sim.volume_maps.extra_count)
+                               sim.volume_maps.extra_count, s.count)
 
 
 def main() -> None:

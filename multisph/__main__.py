@@ -2,6 +2,6 @@
 
 import sys
 
-from multisph.cli import main
+from multisph.cli import run_main
 
-sys.exit(main())
+sys.exit(run_main())

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from multisph import __version__
+from multisph.parallel.domain import abort, is_root
 from multisph.post.results import ResultsError
 from multisph.runner import (
     RunError,
@@ -318,6 +319,8 @@ def _cmd_run(args) -> int:
     on_frame = _live_renderer(out) if args.render else None
     result = run_scene(scene, out, until=args.until, resume=args.resume,
                        progress=not args.no_progress, on_frame=on_frame)
+    if not is_root():  # under MPI, process 0 reports
+        return EXIT_OK
     rate = result.steps / result.wall_time if result.wall_time > 0 else 0.0
     removed = f"; {result.removed_count} particles left the domain" if result.removed_count else ""
     print(f"{scene.name}: {result.status} at t = {result.final_time:.6g} s after "
@@ -454,7 +457,8 @@ def _cmd_sweep(args) -> int:
 
 def _fail(message: str, code: int) -> int:
     one_line = " ".join(str(message).split())
-    print(f"multisph: error: {one_line}", file=sys.stderr)
+    if is_root():  # under MPI, process 0 reports (every process has the error)
+        print(f"multisph: error: {one_line}", file=sys.stderr)
     return code
 
 
@@ -492,5 +496,13 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(f"I/O error{name}: {exc.strerror or exc}", EXIT_RUN_ERROR)
 
 
+def run_main() -> int:
+    """The console script: :func:`main`, then under MPI the end of every process on an
+    error (multisph.parallel.domain.abort)."""
+    code = main()
+    abort(code)
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main())

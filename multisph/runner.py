@@ -30,6 +30,7 @@ import re
 import sys
 import time as _time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -71,7 +72,7 @@ from multisph.running.resources import (
     lattice_neighbors,
 )
 from multisph.running.setup import build_simulation, check_time_step, unconverged_message
-from multisph.scene import Scene
+from multisph.scene import Scene, SceneError
 from multisph.simulation import BlowUpError, Simulation
 
 # the public names of the run, also those of its parts (multisph.running)
@@ -177,6 +178,27 @@ class _Run:
         self.frames_written = 0
         self.unconverged = 0  # pressure solves of this call that stopped above tolerance
         self.elastic_unconverged = 0  # the same for the elastic solids' solves
+        # under MPI (multisph.parallel): the domain, and whether this process writes the
+        # outputs (process 0 writes everything, from the particles gathered to it)
+        self.domain = None
+        self.writer = True
+
+    @contextmanager
+    def whole(self):
+        """The block sees every particle in ``self.sim.state`` (on the writing process;
+        collective under MPI, where the other processes see an empty block's worth)."""
+        sim = self.sim
+        if self.domain is None:
+            yield
+            return
+        whole = self.domain.gather(sim)
+        local, parallel = sim.state, sim.parallel
+        if whole is not None:
+            sim.state, sim.parallel = whole, None
+        try:
+            yield
+        finally:
+            sim.state, sim.parallel = local, parallel
 
     # ----------------------------------------------------------------- helpers
     @staticmethod
@@ -187,6 +209,8 @@ class _Run:
 
     def warn(self, message: str) -> None:
         self.warnings.append(message)
+        if not self.writer:
+            return
         tqdm.write(f"multisph: warning: {message}", file=sys.stderr)
 
     def due_time(self, tick: int) -> float:
@@ -226,13 +250,15 @@ class _Run:
             tqdm.write(f"boundary {line}", file=sys.stdout)
         for line in sim.bodies.summary():
             tqdm.write(f"body {line}", file=sys.stdout)
-        self.clean_previous_outputs()
+        if self.writer:
+            self.clean_previous_outputs()
         sim.prepare()
-        self.write_log_header()
-        self.body_output.start()
+        if self.writer:
+            self.write_log_header()
+            self.body_output.start()
         self.write_frame(on_schedule=True)
 
-    def resume(self, sim: Simulation) -> None:
+    def _load_latest(self) -> tuple[Path, dict, dict]:
         ckpt = latest_checkpoint(self.checkpoints_dir)
         if ckpt is None:
             raise RunError(f"cannot resume: no valid checkpoint in {self.checkpoints_dir}; "
@@ -241,6 +267,22 @@ class _Run:
             arrays, meta = load_checkpoint(ckpt)
         except (OSError, ValueError) as exc:
             raise RunError(f"cannot resume from {ckpt}: {exc}") from None
+        return ckpt, arrays, meta
+
+    def resume(self, sim: Simulation) -> None:
+        if self.domain is None:
+            ckpt, arrays, meta = self._load_latest()
+        else:  # process 0 reads the checkpoint, every process takes its piece of it
+            loaded = error = None
+            if self.writer:
+                try:
+                    loaded = self._load_latest()
+                except RunError as exc:
+                    error = str(exc)
+            loaded, error = self.domain.broadcast((loaded, error))
+            if error is not None:
+                raise RunError(error)
+            ckpt, arrays, meta = loaded
         self.check_compatible(ckpt, meta)
         try:
             sim.restore(arrays, meta)
@@ -255,6 +297,14 @@ class _Run:
                            f"(it lacks {exc})") from None
         sim.prepare()
         self.last_checkpoint = (ckpt, sim.time)
+        if self.writer:
+            self._resume_outputs(sim, on_schedule)
+        if self.domain is not None:
+            self.frame_index, self.last_frame = self.domain.broadcast(
+                (self.frame_index, self.last_frame))
+
+    def _resume_outputs(self, sim: Simulation, on_schedule: bool) -> None:
+        """The frame index, frames, log and body outputs cut back to the checkpoint."""
         if self.pvd_path.is_file():
             try:
                 self.pvd = PvdIndex.load(self.pvd_path)
@@ -350,15 +400,9 @@ class _Run:
         index = self.frame_index
         rel = self.frame_relpath(index)
         path = self.out / rel
-        write_vtp(path, sim.state.position, sim.point_fields())
-        self.pvd.add(sim.time, rel)
-        self.body_output.write(index, sim.time)
-        try:
-            with open(self.log_path, "a", newline="", encoding="utf-8") as fh:
-                csv.writer(fh).writerow(self.log_row(index))
-        except OSError as exc:  # a full disk fails the write or close, which name no file
-            exc.filename = exc.filename or str(self.log_path)
-            raise
+        with self.whole():
+            if self.writer:
+                self._write_frame_files(index, rel, path)
         self.frames_written += 1
         self.frame_index += 1
         self.last_frame = (index, sim.time, path)
@@ -373,6 +417,18 @@ class _Run:
                             math.floor((sim.time + self.tol) * self.fps * (1.0 - 1e-12)) - 1)
             while self.due_time(self.tick) <= sim.time + self.tol:
                 self.tick += 1
+
+    def _write_frame_files(self, index: int, rel: str, path: Path) -> None:
+        sim = self.sim
+        write_vtp(path, sim.state.position, sim.point_fields())
+        self.pvd.add(sim.time, rel)
+        self.body_output.write(index, sim.time)
+        try:
+            with open(self.log_path, "a", newline="", encoding="utf-8") as fh:
+                csv.writer(fh).writerow(self.log_row(index))
+        except OSError as exc:  # a full disk fails the write or close, which name no file
+            exc.filename = exc.filename or str(self.log_path)
+            raise
 
     def write_checkpoint(self) -> None:
         sim = self.sim
@@ -390,9 +446,11 @@ class _Run:
             "multisph_version": __version__,
         })
         path = self.checkpoints_dir / checkpoint_name(sim.step_count)
-        save_checkpoint(path, sim.state.arrays(), meta)
+        with self.whole():
+            if self.writer:
+                save_checkpoint(path, sim.state.arrays(), meta)
+                self.prune_checkpoints()
         self.last_checkpoint = (path, sim.time)
-        self.prune_checkpoints()
 
     def prune_checkpoints(self) -> None:
         found = []
@@ -480,6 +538,9 @@ class _Run:
                        "iter p/d": f"{info.get('pressure_iterations', 0)}/"
                                    f"{info.get('divergence_iterations', 0)}",
                        "particles": sim.state.count}
+            if self.domain is not None:  # this process's piece, and its ghosts
+                postfix["particles"] = f"{sim.owned_count}+{sim.state.count - sim.owned_count}"
+
             if sim.removed_count:
                 postfix["removed"] = sim.removed_count
             bar.set_postfix(postfix, refresh=False)
@@ -499,7 +560,9 @@ class _Run:
         if self.last_checkpoint is None or self.last_checkpoint[1] != sim.time:
             self.write_checkpoint()
         if self.picture:
-            self.write_final_picture()
+            with self.whole():
+                if self.writer:
+                    self.write_final_picture()
 
 
 def run_scene(scene: Scene, out_dir: Path, until: float | None = None, resume: bool = False,
@@ -524,7 +587,12 @@ def run_scene(scene: Scene, out_dir: Path, until: float | None = None, resume: b
         raise RunError(f"the end time must be a number, got {until!r}") from None
     if not math.isfinite(end_time) or end_time <= 0.0:
         raise RunError(f"the end time must be a finite number greater than 0, got {end_time!r}")
+    from multisph.parallel import world
+
+    comm = world()
     run = _Run(scene, out_dir, end_time, progress, on_frame)
+    if comm is not None:
+        return _run_parallel(run, comm, until, resume, progress, wall_start)
     check_resources(scene, end_time)
     _check_writable(out_dir, (run.frames_dir, run.checkpoints_dir))
     if resume and latest_checkpoint(run.checkpoints_dir) is None:
@@ -546,11 +614,62 @@ def run_scene(scene: Scene, out_dir: Path, until: float | None = None, resume: b
         lock.release()
 
 
+def _run_parallel(run: _Run, comm, until: float | None, resume: bool, progress: bool,
+                  wall_start: float) -> RunResult:
+    """:func:`run_scene` on the processes of ``comm`` (:mod:`multisph.parallel`): every
+    process builds the scene and keeps its piece; process 0 checks, locks and writes the
+    output folder, and its errors reach every process."""
+    from multisph.parallel import Domain
+
+    domain = Domain(comm)
+    run.domain, run.writer = domain, domain.rank == 0
+    scene, out_dir, end_time = run.scene, run.out, run.end_time
+    lock = FolderLock(out_dir, scene.name)
+    error = None
+    try:
+        sim = run.sim = build_simulation(scene, end_time, until_given=until is not None)
+        domain.pin_threads()
+        sim.distribute(domain)
+    except Exception as exc:  # SceneError: the same on every process
+        error = exc
+    if run.writer and error is None:
+        try:
+            _check_writable(out_dir, (run.frames_dir, run.checkpoints_dir))
+            if resume and latest_checkpoint(run.checkpoints_dir) is None:
+                raise RunError(f"cannot resume: no valid checkpoint in {run.checkpoints_dir};"
+                               " run without --resume to start from the beginning")
+            _make_directories((out_dir, run.frames_dir, run.checkpoints_dir))
+            try:
+                lock.acquire()
+            except FolderBusy as exc:
+                raise RunError(str(exc)) from None
+            except OSError as exc:
+                raise RunError(f"cannot lock {out_dir}: {_os_reason(exc)}") from None
+        except RunError as exc:
+            error = exc
+    errors = comm.allgather(None if error is None else (type(error), str(error)))
+    first = next((e for e in errors if e is not None), None)
+    if first is not None:
+        if run.writer and error is None:
+            lock.release()
+        kind, message = first
+        raise (kind if issubclass(kind, (RunError, SceneError)) else RunError)(message)
+    run.body_output = BodyOutput(out_dir, sim)
+    try:
+        if run.writer:
+            run.remove_temporary_files()
+        return _run_locked(run, sim, resume, progress and run.writer, wall_start)
+    finally:
+        if run.writer:
+            lock.release()
+
+
 def _run_locked(run: _Run, sim: Simulation, resume: bool, progress: bool,
                 wall_start: float) -> RunResult:
     """The body of :func:`run_scene`, with the output folder locked."""
     scene, out_dir, end_time = run.scene, run.out, run.end_time
-    run.remove_temporary_files()
+    if run.domain is None:
+        run.remove_temporary_files()
 
     bar = None
     steps = 0
@@ -559,7 +678,8 @@ def _run_locked(run: _Run, sim: Simulation, resume: bool, progress: bool,
             run.resume(sim)
         else:
             run.start_fresh(sim)
-        run.write_boundary()
+        if run.writer:
+            run.write_boundary()
         if run.last_checkpoint is None:
             run.write_checkpoint()  # frame 0: a run can always be resumed
         already_done = sim.time >= end_time - run.tol

@@ -206,7 +206,8 @@ class Simulation:
         self.time = 0.0
         self.step_count = 0
         self.removed_count = 0
-        self.timings = {"neighbors": 0.0, "pressure": 0.0, "divergence": 0.0, "other": 0.0}
+        self.timings = {"neighbors": 0.0, "pressure": 0.0, "divergence": 0.0, "other": 0.0,
+                        "exchange": 0.0}
         self.last_step: dict = {}
         self.max_speed_bound = sim["max_speed"] or self._default_speed_bound()
         self.startup_speed, self.startup_duration = self._startup(t["startup_speed"])
@@ -218,12 +219,60 @@ class Simulation:
         self._fluid_pairs = PairBuffers()
         self._boundary_pairs = PairBuffers(margin=0.5)  # wall contacts change in bursts
         self.kernel_at_zero = kernel_value(0.0, self.support_radius, self.kernel_kind, self.dim)
+        # the MPI domain (multisph.parallel.domain) when the run is spread over processes
+        self.parallel = None
         # the plug-ins' per-particle properties of the start (a mixture's masses, a phase
         # change's enthalpies and rest densities), as before every neighbour search
         for effect in self.effects:
             effect.prepare_particles(self)
 
     # ------------------------------------------------------------------ helpers
+    def distribute(self, domain) -> None:
+        """Spread the run over the MPI processes of ``domain`` (a
+        :class:`multisph.parallel.Domain`): keep this process's piece. Raises SceneError
+        naming what of the scene does not run on several processes."""
+        from multisph.parallel import unsupported
+        from multisph.scene import SceneError
+
+        missing = unsupported(self)
+        if missing:
+            raise SceneError(f"{self.scene.source}: this scene cannot run on several MPI "
+                             f"processes yet: {', '.join(missing)} run on one process only "
+                             "(docs/limitations.md); run it without mpiexec")
+        self.parallel = domain
+        domain.adopt(self)
+
+    @property
+    def owned_count(self) -> int:
+        """The particles this process owns (all of them without MPI); rows after them are
+        ghost copies of other processes' particles."""
+        return self.state.count if self.parallel is None else self.parallel.owned
+
+    @property
+    def particle_count(self) -> int:
+        """The fluid particles of the whole run (over every MPI process)."""
+        return self.state.count if self.parallel is None else self.parallel.total_count()
+
+    def halo_refresh(self, *arrays: np.ndarray) -> None:
+        """Under MPI: the ghosts' rows of ``arrays`` from their owners (the pressure solvers'
+        iterates after every iteration); nothing on one process."""
+        if self.parallel is not None:
+            self.parallel.refresh(*arrays)
+
+    def global_min(self, value: float) -> float:
+        """The smallest ``value`` over every MPI process (``value`` on one process)."""
+        return value if self.parallel is None else self.parallel.min(value)
+
+    def global_max(self, value: float) -> float:
+        """The largest ``value`` over every MPI process (``value`` on one process)."""
+        return value if self.parallel is None else self.parallel.max(value)
+
+    def global_mean(self, local_mean: float, count: int) -> float:
+        """A mean over the first ``count`` particles, over every MPI process."""
+        if self.parallel is None:
+            return local_mean
+        return self.parallel.mean(local_mean, count)
+
     def _default_speed_bound(self) -> float:
         """20x the largest speed the scene can plausibly reach by free fall or its start."""
         extent = float(np.max(self.domain_upper - self.domain_lower))
@@ -271,7 +320,11 @@ class Simulation:
         with self.timer("neighbors"):
             pos = self.state.position
             _, cell_start, order = build_cells(pos, self.grid)
-            if self.step_count % self.sort_interval == 0:
+            if self.parallel is not None:
+                # the domain keeps one process's order (its keys); the layout changes every
+                # step, so the lists are built without the last counts
+                self._fluid_pairs.counts = self._boundary_pairs.counts = None
+            elif self.step_count % self.sort_interval == 0:
                 self.state.take(order)  # memory order follows the grid: cache-friendly passes
                 self._fluid_pairs.reorder(order)  # last neighbour counts, for a one-pass list
                 self._boundary_pairs.reorder(order)
@@ -384,6 +437,9 @@ class Simulation:
 
     def prepare(self) -> None:
         """Neighbours and position-dependent quantities for the current positions."""
+        if self.parallel is not None:
+            with self.timer("exchange"):
+                self.parallel.distribute(self, self.step_count % self.sort_interval == 0)
         for effect in self.effects:
             effect.prepare_particles(self)
         self.update_neighbors()
@@ -463,8 +519,9 @@ class Simulation:
         if self.time_mode == "fixed":
             dt = self.fixed_dt
         else:
-            vmax = max_predicted_speed(self.state.velocity, self.state.acceleration,
-                                       self.dtype(self.dt)) if self.state.count else 0.0
+            n = self.owned_count
+            vmax = max_predicted_speed(self.state.velocity[:n], self.state.acceleration[:n],
+                                       self.dtype(self.dt)) if n else 0.0
             if self.time < self.startup_duration:
                 vmax = max(vmax, self.startup_speed)
             dt = self.max_dt
@@ -476,6 +533,8 @@ class Simulation:
         limit = min(self.solver.time_step_limit(self), self.bodies.time_step_limit(self),
                     *(effect.time_step_limit(self) for effect in self.effects))
         self.dt = min(dt, limit)
+        if self.parallel is not None:  # dt decreases with vmax: the minimum is one process's
+            self.dt = self.parallel.min(self.dt)
         return self.dt
 
     def add_acceleration(self, dt: float) -> None:
@@ -491,6 +550,8 @@ class Simulation:
                 effect.correct_positions(self, dt)
             # the bodies, under the forces of this step's neighbour lists and pressures
             self.bodies.advance(self, dt)
+            if self.parallel is not None:
+                self.parallel.drop_ghosts(self)
             integrate_positions(self.state.position, self.state.velocity, self.dtype(dt),
                                 self.wrap_lower, self.period)
             self._remove_escaped()
@@ -547,7 +608,12 @@ class Simulation:
                                self._periodic_axes, outside)
         if removed:
             self.state.take(np.flatnonzero(~outside))
-            self.removed_count += removed
+            if self.parallel is not None:
+                self.parallel.key = self.parallel.key[~outside]
+                self.parallel.owned = self.state.count
+        if self.parallel is not None:
+            removed = self.parallel.sum(removed)
+        self.removed_count += removed
 
     def step(self) -> dict:
         """One time step; returns its figures (dt, iterations...). Raises BlowUpError.
@@ -602,14 +668,17 @@ class Simulation:
             self.prepare()
         info = self.solver.step(self)
         info["dt"] = self.dt
-        vmax = max_speed(self.state.velocity) if self.state.count else 0.0
+        n = self.owned_count
+        vmax = max_speed(self.state.velocity[:n]) if n else 0.0
+        if self.parallel is not None:
+            vmax = self.parallel.max(vmax)
         info["max_speed"] = vmax
         if not np.isfinite(vmax) or vmax > self.max_speed_bound:
             what = "non-finite velocity (NaN)" if not np.isfinite(vmax) else (
                 f"speed {vmax:.3g} m/s beyond the bound {self.max_speed_bound:.3g} m/s "
                 "([simulation] max_speed)")
             raise BlowUpError(f"blow-up at t = {self.time:.6g} s, step {self.step_count}: {what}")
-        if self.state.count == 0:
+        if self.particle_count == 0:
             raise BlowUpError(f"all fluid particles left the domain by t = {self.time:.6g} s")
         self._end_step(info)
         return info
@@ -684,6 +753,8 @@ class Simulation:
         if self.bodies.moving:
             self.bodies.restore(self, meta.get("bodies", []))
         self._prepared = False
+        if self.parallel is not None:  # every process read the whole state: its piece
+            self.parallel.adopt(self)
 
     def total_momentum(self) -> np.ndarray:
         return (self.state.mass[:, None].astype(np.float64) * self.state.velocity).sum(axis=0)

@@ -139,6 +139,7 @@ class DFSPH(PressureSolver):
             else:
                 passes.accelerate(total, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, total, dt)
+            sim.halo_refresh(s.velocity)
         else:
             total[:] = 0.0
         tolerance = self.max_density_error if use_density else self.max_divergence_error
@@ -164,10 +165,12 @@ class DFSPH(PressureSolver):
             error = dfsph_jacobi_update(
                 s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs,
                 sim.boundary.velocity, dt, use_density, self.clamp_negative, min_neighbors,
-                self.relaxation, k, sim.volume_maps.extra_count,
+                self.relaxation, k, sim.volume_maps.extra_count, sim.owned_count,
             )
+            error = sim.global_mean(error, sim.owned_count)
             passes.accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, k, dt)
+            sim.halo_refresh(s.velocity, k)
             total += k
             wall.update(sim, total, dt, s.velocity)
             iterations += 1

@@ -45,13 +45,14 @@ if TYPE_CHECKING:
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def iisph_jacobi_update(velocity, density, weight, rest, factor, f_start, f_end, f_index,
                         f_grad, b_volume, b_start, b_end, b_index, b_grad, b_velocity, dt,
-                        clamp_negative, relaxation, p_over_rho2, change):
+                        clamp_negative, relaxation, p_over_rho2, change, counted):
     """One relaxed Jacobi sweep of IISPH (Ihmsen et al. 2014, eq. 13-14) in k = p / rho^2.
 
     The residual rest_i - rho_i^l with rho_i^l = rho_i + dt D rho_i / Dt of the current
     velocities; k_i += omega residual alpha_i / dt^2 (alpha_i = 1 / a_ii up to dt^2), clamped
     at k_i >= 0 when ``clamp_negative``. ``change`` receives the change of k_i, ``p_over_rho2``
-    the new k_i. Returns the mean relative compression (the mean |error| when not clamped).
+    the new k_i. Returns the mean relative compression (the mean |error| when not clamped) of
+    the first ``counted`` particles (all but an MPI piece's ghosts).
     """
     n = velocity.shape[0]
     error = 0.0
@@ -65,13 +66,13 @@ def iisph_jacobi_update(velocity, density, weight, rest, factor, f_start, f_end,
         if clamp_negative:
             if k < 0.0:
                 k = 0.0
-            if compression > 0.0:
+            if compression > 0.0 and i < counted:
                 error += compression / rest[i]
-        else:
+        elif i < counted:
             error += abs(compression) / rest[i]
         change[i] = k - p_over_rho2[i]
         p_over_rho2[i] = k
-    return error / max(n, 1)
+    return error / max(counted, 1)
 
 
 class IISPH(DFSPH):
@@ -111,6 +112,7 @@ class IISPH(DFSPH):
             k *= 0.5  # p_i^0 = 0.5 p_i(t - dt), Ihmsen et al. 2014 sec. 3.3
             accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, k, dt)
+            sim.halo_refresh(s.velocity)
         else:
             k[:] = 0.0
         sim.bodies.extend_factor(sim)  # strong coupling: the bodies' response (once a step)
@@ -121,10 +123,12 @@ class IISPH(DFSPH):
         while True:
             error = iisph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
                                         *pairs, sim.boundary.velocity, dt, self.clamp_negative,
-                                        self.relaxation, k, change)
+                                        self.relaxation, k, change, sim.owned_count)
+            error = sim.global_mean(error, sim.owned_count)
             # the velocities now lag the pressures by this sweep's change: apply it
             accelerate(change, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, change, dt)
+            sim.halo_refresh(s.velocity, k)
             wall.update(sim, k, dt, s.velocity)
             iterations += 1
             converged = error <= self.max_density_error and iterations >= self.min_iterations

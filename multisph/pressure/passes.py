@@ -76,9 +76,10 @@ def _factor_from_sums(scale_i, weight_i, g0, g1, g2, h0, h1, h2, b0, b1, b2, squ
 def dfsph_jacobi_update(
     velocity, density, weight, rest, factor, f_start, f_end, f_index, f_grad, b_volume,
     b_start, b_end, b_index, b_grad, b_velocity, dt, use_density, clamp_negative, min_neighbors,
-    relaxation, p_over_rho2, b_extra_count,
+    relaxation, p_over_rho2, b_extra_count, counted,
 ):
-    """One DFSPH source evaluation; returns the mean relative error.
+    """One DFSPH source evaluation; returns the mean relative error of the first
+    ``counted`` particles (all but the ghosts of an MPI piece, :mod:`multisph.parallel`).
 
     Constant-density solver (``use_density``): s_i = rho_i + dt D rho_i/Dt - rest_i, the
     density predicted after the step minus the rest density (Bender & Koschier 2017,
@@ -110,8 +111,9 @@ def dfsph_jacobi_update(
         if clamp_negative and source < 0.0:
             source = 0.0
         p_over_rho2[i] = source * factor[i] * scale
-        error += abs(source) / rest[i]
-    return error / max(n, 1)
+        if i < counted:
+            error += abs(source) / rest[i]
+    return error / max(counted, 1)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)

@@ -150,8 +150,10 @@ class WCSPH(PressureSolver):
         pair pressure (``interface_pressure = "hu_adams2006"``), up to sqrt(beta) < sqrt(2).
         """
         rest = sim.state.rest_density
-        lightest = float(np.min(rest)) if sim.state.count else 1.0
-        heaviest = float(np.max(rest)) if sim.state.count else 1.0
+        lightest = sim.global_min(float(np.min(rest)) if sim.state.count else np.inf)
+        heaviest = sim.global_max(float(np.max(rest)) if sim.state.count else -np.inf)
+        if not np.isfinite(lightest):
+            lightest = heaviest = 1.0
         if self.speed_of_sound is None:  # one B: gamma B / rho0 is largest in the lightest
             own = coupled = self.tait_stiffness * self.exponent / lightest
         else:  # one c: B_i = rho0_i c^2 / gamma

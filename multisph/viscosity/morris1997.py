@@ -146,7 +146,7 @@ class Morris1997(ViscosityModel):
         if not s.count:
             return float("inf")
         mu = s.rest_density * s.kinematic_viscosity
-        nu = float(np.max((mu + mu.max()) / (2.0 * s.rest_density)))
+        nu = float(np.max((mu + sim.global_max(float(mu.max()))) / (2.0 * s.rest_density)))
         if nu <= 0.0:
             return float("inf")
         return 0.125 * sim.smoothing_length**2 / nu

@@ -66,7 +66,7 @@ def _jacobi_iterations(sim, dt):
     for iteration in range(2000):
         error = dfsph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
                                     *pairs, sim.boundary.velocity, dt, False, False, 7, 0.5, k,
-                                    sim.volume_maps.extra_count)
+                                    sim.volume_maps.extra_count, s.count)
         if error <= sim.solver.max_divergence_error:
             return iteration
         add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)

@@ -1,0 +1,348 @@
+"""One scene on P MPI processes whose particles equal those of one process.
+
+Each process owns the particles of a run of whole grid cells in Morton order
+(:mod:`multisph.parallel.decomposition`) and holds, after them, ghost copies of the particles
+within :data:`~multisph.parallel.decomposition.HALO_CELLS` cells of its piece. The simulation
+runs unchanged on owned + ghost particles; the domain
+
+- before every step (:meth:`Domain.distribute`, from ``Simulation.prepare``): drops the
+  ghosts, moves the particles whose cell another process owns to it (migration), re-cuts the
+  pieces when the largest holds more than :data:`REBALANCE` above the mean, and rebuilds the
+  ghosts from their owners' current values (every state array);
+- refreshes the pressure solvers' iterates (velocities and stiffness) on the ghosts after
+  every iteration (:meth:`Domain.refresh`), so that a solve of any length stays exact;
+- reduces the global figures over the owned particles only: the time step (a minimum), the
+  largest speed (a maximum), the solvers' mean errors (a sum), the removed particles;
+- gathers the owned particles to process 0 in the order of one process for frames, logs and
+  checkpoints (:meth:`Domain.gather`), so that every output is the one a single process
+  writes and a run resumes on any number of processes.
+
+Equal results need every particle to meet its neighbours in the order of one process: a
+particle's sums run over the grid's cells in a fixed order and, within a cell, in memory order.
+Every cell lies on one process, and each process keeps its particles in the memory order of
+one process by a key: the rank of the particle in one process's arrays, renewed where one
+process sorts its arrays by cell (``[simulation] sort_interval``) as cell * 2^20 + the rank
+within the cell, and carried along when a particle migrates. Ghosts follow their owner's
+order, so a cell's particles appear in the same order on every process that holds them.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time as _time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from multisph.neighbors import build_cells
+from multisph.parallel.decomposition import (
+    HALO_CELLS,
+    cell_coordinates,
+    equal_cuts,
+    halo_targets,
+    morton_keys,
+    owners,
+)
+from multisph.state import ParticleState
+
+if TYPE_CHECKING:
+    from multisph.simulation import Simulation
+
+REBALANCE = 0.10
+"""Re-cut when the largest piece holds this fraction more particles than the mean."""
+KEY_SHIFT = 20
+"""The key of a particle after a sort: cell << KEY_SHIFT | its rank within the cell."""
+_KEY = "__key"
+
+_LAUNCHER_SIZE = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS")
+
+
+def launched_by_mpi() -> bool:
+    """Whether this process was started by an MPI launcher (mpiexec, mpirun, srun)."""
+    return any(name in os.environ for name in _LAUNCHER_SIZE) or "PMIX_RANK" in os.environ
+
+
+def is_root() -> bool:
+    """False on the MPI processes other than process 0 (which print nothing)."""
+    for name in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK"):
+        if name in os.environ:
+            return os.environ[name] == "0"
+    return True
+
+
+def abort(code: int) -> None:
+    """End every process of the run with ``code`` (an error on one process would leave the
+    others waiting for it); nothing without MPI."""
+    if code and launched_by_mpi():
+        from mpi4py import MPI
+
+        if MPI.COMM_WORLD.Get_size() > 1:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            MPI.COMM_WORLD.Abort(code)
+
+
+def world():
+    """MPI's world communicator when launched by mpiexec, else None. Raises ImportError with
+    the install command where mpi4py is missing."""
+    if not launched_by_mpi():
+        return None
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        raise ImportError("this run was started by an MPI launcher, but mpi4py is not "
+                          "installed: pip install 'multisph[mpi]'") from None
+    return MPI.COMM_WORLD
+
+
+# ---------------------------------------------------------------------------- support
+UNSUPPORTED = (
+    # (what, test on the simulation, the scene key that selects it)
+    ("moving bodies", lambda sim: bool(sim.bodies.moving), "[[boundaries]] motion / dynamic"),
+    ("emitters", lambda sim: bool(sim.emitters), "[[emitters]]"),
+    ("volume maps", lambda sim: bool(sim.volume_maps), "[[boundaries]] representation"),
+    ("elastic solids", lambda sim: sim.elastic is not None, "[[materials]] elastic"),
+    ("mixture models", lambda sim: sim.scene.settings["mixture"]["model"] != "none",
+     "[mixture] model"),
+    ("heat and concentrations", lambda sim: sim.transport is not None,
+     "[heat] / [concentration]"),
+    ("phase change", lambda sim: sim.phase_change is not None, "[phase_change]"),
+    ("the implicit viscosity", lambda sim: sim.viscosity.name == "weiler2018",
+     "[viscosity] method"),
+    ("conjugate gradients", lambda sim: getattr(sim.solver, "linear_solver", "") == "cg",
+     "[pressure] linear_solver / clamp_negative"),
+    ("particle shifting", lambda sim: sim.scene.settings["shifting"]["method"] != "none",
+     "[shifting] method"),
+    ("flow = false", lambda sim: not sim.flow, "[simulation] flow"),
+)
+
+
+def unsupported(sim: Simulation) -> list[str]:
+    """What of the scene does not run on several processes yet (empty: everything does)."""
+    return [f"{what} ({key})" for what, test, key in UNSUPPORTED if test(sim)]
+
+
+# ------------------------------------------------------------------------- the domain
+class Domain:
+    """The piece of one process and its exchanges (module docstring)."""
+
+    def __init__(self, comm) -> None:
+        self.comm = comm
+        self.rank = comm.Get_rank()
+        self.size = comm.Get_size()
+        self.owned = 0  # rows 0..owned-1 are this process's particles, the ghosts follow
+        self.key = np.zeros(0, dtype=np.int64)
+        self.cuts: np.ndarray | None = None
+        self._sends: list[np.ndarray] = []  # per process: owned rows it holds as ghosts
+        self._ghost_rows: list[tuple[int, int]] = []  # per process: its ghosts' rows here
+        self.recuts = 0
+        self.imbalance = 0.0  # the largest piece over the mean, minus 1, at the last step
+        self.ghosts = 0
+        self.exchange_time = 0.0  # wall seconds in messages and their packing
+        self.messages = 0  # exchanges (migrations, halos, refreshes, reductions)
+
+    def pin_threads(self) -> None:
+        """Share this machine's cores among its processes: each gets cores / (processes on
+        the machine) Numba threads (at least one), unless NUMBA_NUM_THREADS says otherwise."""
+        if "NUMBA_NUM_THREADS" in os.environ:
+            return
+        import numba
+        from mpi4py import MPI
+
+        local = self.comm.Split_type(MPI.COMM_TYPE_SHARED)
+        share = max(1, (os.cpu_count() or 1) // local.Get_size())
+        local.Free()
+        numba.set_num_threads(min(share, numba.config.NUMBA_NUM_THREADS))
+
+    # ---------------------------------------------------------------- reductions
+    def max(self, value: float) -> float:
+        from mpi4py import MPI
+        return self._reduce(value, MPI.MAX)
+
+    def min(self, value: float) -> float:
+        from mpi4py import MPI
+        return self._reduce(value, MPI.MIN)
+
+    def sum(self, value):
+        from mpi4py import MPI
+        return self._reduce(value, MPI.SUM)
+
+    def _reduce(self, value, op):
+        start = _time.perf_counter()
+        out = self.comm.allreduce(value, op=op)
+        self.messages += 1
+        self.exchange_time += _time.perf_counter() - start
+        return out
+
+    def mean(self, local_mean: float, count: int) -> float:
+        """The mean over all owned particles of a mean ``local_mean`` over ``count``."""
+        total = self.sum(count)
+        return self.sum(local_mean * count) / max(total, 1)
+
+    def total_count(self) -> int:
+        return int(self.sum(self.owned))
+
+    # -------------------------------------------------------------------- pieces
+    def _cells(self, sim: Simulation, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """Grid cells and their Morton keys of the first ``count`` particles."""
+        cells = build_cells(sim.state.position[:count], sim.grid)[0]
+        return cells, morton_keys(cell_coordinates(cells, sim.grid))
+
+    def adopt(self, sim: Simulation) -> None:
+        """Keep this process's piece of a state that every process holds whole (the start,
+        a checkpoint): the keys are its order, the pieces are cut anew."""
+        s = sim.state
+        self.key = np.arange(s.count, dtype=np.int64)
+        _, mk = self._cells(sim, s.count)
+        unique, counts = np.unique(mk, return_counts=True)
+        self.cuts = equal_cuts(unique, counts, self.size)
+        self.recuts += 1
+        mine = np.flatnonzero(owners(mk, self.cuts) == self.rank)
+        s.take(mine)
+        self.key = self.key[mine]
+        self.owned = s.count
+        self._sends, self._ghost_rows = [], []
+        sim.state_changed()
+
+    def _recut(self, mk: np.ndarray) -> None:
+        unique, counts = np.unique(mk, return_counts=True)
+        every = self._allgather((unique, counts))
+        keys = np.concatenate([k for k, _ in every])
+        counts = np.concatenate([c for _, c in every])
+        unique, inverse = np.unique(keys, return_inverse=True)
+        self.cuts = equal_cuts(unique, np.bincount(inverse, weights=counts).astype(np.int64),
+                               self.size)
+        self.recuts += 1
+
+    def drop_ghosts(self, sim: Simulation) -> None:
+        if sim.state.count > self.owned:
+            sim.state.take(np.arange(self.owned))
+        self._ghost_rows = []
+
+    def distribute(self, sim: Simulation, sort: bool) -> None:
+        """Before a step's neighbour search: migration, re-cut, the sort's new keys
+        (``sort``: one process sorts its arrays now), the ghosts."""
+        self.drop_ghosts(sim)
+        s = sim.state
+        _, mk = self._cells(sim, self.owned)
+        piece = owners(mk, self.cuts)
+        sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
+        self.imbalance = float(sizes.max() / max(sizes.mean(), 1e-300) - 1.0)
+        if self.imbalance > REBALANCE:
+            self._recut(mk)
+            piece = owners(mk, self.cuts)
+        self._migrate(sim, piece)
+        if sort:
+            cells, _ = self._cells(sim, self.owned)
+            order = np.lexsort((self.key, cells))
+            s.take(order)
+            cells = cells[order]
+            first = np.searchsorted(cells, cells, side="left")
+            within = np.arange(cells.size) - first
+            if within.size and within.max() >= (1 << KEY_SHIFT):
+                raise RuntimeError("more than 2^20 particles in one grid cell")
+            self.key = (cells << KEY_SHIFT) | within
+        self._build_ghosts(sim)
+
+    def _migrate(self, sim: Simulation, piece: np.ndarray) -> None:
+        s = sim.state
+        outgoing = [None if p == self.rank else self._pack(s, np.flatnonzero(piece == p))
+                    for p in range(self.size)]
+        incoming = self._alltoall(outgoing)
+        stay = np.flatnonzero(piece == self.rank)
+        s.take(stay)
+        self.key = self.key[stay]
+        arrived = [part for part in incoming if part is not None and part[_KEY].size]
+        if arrived:
+            for part in arrived:
+                self._append(s, part)
+            order = np.argsort(self.key, kind="stable")
+            s.take(order)
+            self.key = self.key[order]
+        self.owned = s.count
+
+    def _build_ghosts(self, sim: Simulation) -> None:
+        s = sim.state
+        cells, _ = self._cells(sim, self.owned)
+        unique, inverse = np.unique(cells, return_inverse=True)
+        need = halo_targets(unique, sim.grid, self.cuts, self.rank)[inverse]
+        self._sends = [np.flatnonzero(need[:, p]) for p in range(self.size)]
+        outgoing = [self._pack(s, rows) if rows.size else None for rows in self._sends]
+        incoming = self._alltoall(outgoing)
+        self._ghost_rows = []
+        for part in incoming:
+            begin = s.count
+            if part is not None:
+                self._append(s, part, with_key=False)
+            self._ghost_rows.append((begin, s.count))
+        self.ghosts = s.count - self.owned
+
+    def refresh(self, *arrays: np.ndarray) -> None:
+        """The ghosts' rows of ``arrays`` (per-particle arrays of the current layout) from
+        their owners, in one message per pair of processes."""
+        if self.size == 1:
+            return
+        start = _time.perf_counter()
+        outgoing = [[a[rows] for a in arrays] if rows.size else None for rows in self._sends]
+        incoming = self.comm.alltoall(outgoing)
+        for (begin, end), part in zip(self._ghost_rows, incoming, strict=True):
+            if part is not None:
+                for a, values in zip(arrays, part, strict=True):
+                    a[begin:end] = values
+        self.messages += 1
+        self.exchange_time += _time.perf_counter() - start
+
+    # ------------------------------------------------------------------- outputs
+    def gather(self, sim: Simulation) -> ParticleState | None:
+        """The owned particles of every process on process 0, in one process's order (None
+        elsewhere)."""
+        start = _time.perf_counter()
+        parts = self.comm.gather(self._pack(sim.state, np.arange(self.owned)), root=0)
+        self.exchange_time += _time.perf_counter() - start
+        if self.rank != 0:
+            return None
+        whole = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+        order = np.argsort(whole.pop(_KEY), kind="stable")
+        state = self._state({name: values[order] for name, values in whole.items()},
+                            sim.state)
+        return state
+
+    def broadcast(self, value):
+        return self.comm.bcast(value, root=0)
+
+    # ------------------------------------------------------------------ messages
+    def _pack(self, s: ParticleState, rows: np.ndarray) -> dict[str, np.ndarray]:
+        part = {name: getattr(s, name)[rows] for name in s.own_fields()}
+        part.update((name, values[rows]) for name, values in s.extra.items())
+        part[_KEY] = self.key[rows]
+        return part
+
+    @staticmethod
+    def _state(part: dict[str, np.ndarray], like: ParticleState) -> ParticleState:
+        own = {name: part[name] for name in like.own_fields()}
+        return ParticleState(**own, extra={name: part[name] for name in like.extra},
+                             field_specs=like.field_specs)
+
+    def _append(self, s: ParticleState, part: dict, with_key: bool = True) -> None:
+        s.append(self._state(part, s))
+        if with_key:
+            self.key = np.concatenate([self.key, part[_KEY]])
+
+    def _alltoall(self, outgoing: list):
+        start = _time.perf_counter()
+        incoming = self.comm.alltoall(outgoing)
+        self.messages += 1
+        self.exchange_time += _time.perf_counter() - start
+        return incoming
+
+    def _allgather(self, value):
+        start = _time.perf_counter()
+        out = self.comm.allgather(value)
+        self.messages += 1
+        self.exchange_time += _time.perf_counter() - start
+        return out
+
+    def summary(self) -> str:
+        return (f"{self.size} processes, Morton cuts of whole cells, halo {HALO_CELLS} cells; "
+                f"this piece {self.owned} particles and {self.ghosts} ghosts")
