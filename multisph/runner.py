@@ -88,7 +88,7 @@ LOG_COLUMNS = ("frame", "time", "step", "dt", "particles", "removed", "mean_dens
                "mean_divergence_iterations", "unconverged_solves", "mean_viscosity_iterations",
                "mean_scalar_substeps", "phase_switches", "mixture_repaired_particles",
                "mixture_repaired_volume", "mean_elastic_iterations", "unconverged_elastic_solves",
-               "dissolved_volume")
+               "dissolved_volume", "imbalance_percent")
 # figures of the steps that log.csv sums over a frame's steps (the effects' step_figures);
 # mean_scalar_substeps and mean_elastic_iterations are their means per step
 _SUMMED = ("scalar_substeps", "phase_switches", "mixture_repaired_particles",
@@ -388,7 +388,8 @@ class _Run:
                 str(self.stats["mixture_repaired_particles"]),
                 f"{self.stats['mixture_repaired_volume']:.6g}",
                 f"{mean('elastic_iterations'):.4g}", str(int(self.stats["elastic_unconverged"])),
-                f"{self.stats['dissolved_volume']:.6g}"]
+                f"{self.stats['dissolved_volume']:.6g}",
+                f"{100.0 * (self.domain.imbalance if self.domain is not None else 0.0):.4g}"]
 
     # ---------------------------------------------------------------- outputs
     def write_boundary(self) -> None:

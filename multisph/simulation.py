@@ -83,6 +83,8 @@ class Simulation:
 
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
+        # the MPI domain (multisph.parallel.domain) when the run is spread over processes
+        self.parallel = None
         s = scene.settings
         sim = s["simulation"]
         self.dim = scene.dim
@@ -219,8 +221,6 @@ class Simulation:
         self._fluid_pairs = PairBuffers()
         self._boundary_pairs = PairBuffers(margin=0.5)  # wall contacts change in bursts
         self.kernel_at_zero = kernel_value(0.0, self.support_radius, self.kernel_kind, self.dim)
-        # the MPI domain (multisph.parallel.domain) when the run is spread over processes
-        self.parallel = None
         # the plug-ins' per-particle properties of the start (a mixture's masses, a phase
         # change's enthalpies and rest densities), as before every neighbour search
         for effect in self.effects:
@@ -538,7 +538,10 @@ class Simulation:
         return self.dt
 
     def add_acceleration(self, dt: float) -> None:
+        """v += dt a; under MPI the ghosts' velocities then come from their owners (the
+        pressure solve and the velocity corrections read them)."""
         add_to_velocity(self.state.velocity, self.state.acceleration, self.dtype(dt))
+        self.halo_refresh(self.state.velocity)
 
     def advance_positions(self, dt: float) -> None:
         """x += dt v (after the effects' position corrections: particle shifting); remove

@@ -131,16 +131,18 @@ class Domain:
         self.comm = comm
         self.rank = comm.Get_rank()
         self.size = comm.Get_size()
+        self.depth = HALO_CELLS  # the halo's depth in cells
         self.owned = 0  # rows 0..owned-1 are this process's particles, the ghosts follow
         self.key = np.zeros(0, dtype=np.int64)
         self.cuts: np.ndarray | None = None
         self._sends: list[np.ndarray] = []  # per process: owned rows it holds as ghosts
         self._ghost_rows: list[tuple[int, int]] = []  # per process: its ghosts' rows here
         self.recuts = 0
-        self.imbalance = 0.0  # the largest piece over the mean, minus 1, at the last step
+        self.imbalance = 0.0  # the largest piece over the mean, minus 1, in the last step
         self.ghosts = 0
         self.exchange_time = 0.0  # wall seconds in messages and their packing
         self.messages = 0  # exchanges (migrations, halos, refreshes, reductions)
+        self.migrated = 0  # particles this process handed to another
 
     def pin_threads(self) -> None:
         """Share this machine's cores among its processes: each gets cores / (processes on
@@ -232,6 +234,8 @@ class Domain:
         if self.imbalance > REBALANCE:
             self._recut(mk)
             piece = owners(mk, self.cuts)
+            sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
+            self.imbalance = float(sizes.max() / max(sizes.mean(), 1e-300) - 1.0)
         self._migrate(sim, piece)
         if sort:
             cells, _ = self._cells(sim, self.owned)
@@ -251,6 +255,7 @@ class Domain:
                     for p in range(self.size)]
         incoming = self._alltoall(outgoing)
         stay = np.flatnonzero(piece == self.rank)
+        self.migrated += piece.size - stay.size
         s.take(stay)
         self.key = self.key[stay]
         arrived = [part for part in incoming if part is not None and part[_KEY].size]
@@ -266,7 +271,7 @@ class Domain:
         s = sim.state
         cells, _ = self._cells(sim, self.owned)
         unique, inverse = np.unique(cells, return_inverse=True)
-        need = halo_targets(unique, sim.grid, self.cuts, self.rank)[inverse]
+        need = halo_targets(unique, sim.grid, self.cuts, self.rank, self.depth)[inverse]
         self._sends = [np.flatnonzero(need[:, p]) for p in range(self.size)]
         outgoing = [self._pack(s, rows) if rows.size else None for rows in self._sends]
         incoming = self._alltoall(outgoing)
@@ -344,5 +349,5 @@ class Domain:
         return out
 
     def summary(self) -> str:
-        return (f"{self.size} processes, Morton cuts of whole cells, halo {HALO_CELLS} cells; "
+        return (f"{self.size} processes, Morton cuts of whole cells, halo {self.depth} cells; "
                 f"this piece {self.owned} particles and {self.ghosts} ghosts")

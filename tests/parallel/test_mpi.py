@@ -1,0 +1,294 @@
+"""MPI domain decomposition (multisph.parallel): P = 1..4 processes (oversubscribed on two
+cores) give the particles of one process without MPI, for WCSPH, DFSPH and IISPH, density
+contrast with interfacial tension and surface tension; migration keeps the count; a run
+whose fluid starts on one process is re-balanced; a halo too short for the passes between
+refreshes gives other particles (so the equality can fail); a process killed with SIGKILL is
+resumed, on the same and on another number of processes, to the uninterrupted run's state."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from multisph.io.checkpoint import latest_checkpoint, load_checkpoint
+from multisph.parallel.domain import REBALANCE
+
+HERE = Path(__file__).parent
+DRIVER = HERE / "mpi_driver.py"
+STEPS = 100
+
+BASE = """
+[simulation]
+dimension = 2
+particle_radius = 0.01
+precision = "float64"
+[[materials]]
+name = "water"
+density = 1000.0
+{materials}
+[[boundaries]]
+type = "box"
+min = [0.0, 0.0]
+max = [1.2, 0.8]
+layers = 2
+"""
+WATER = """
+[[fluid_blocks]]
+material = "water"
+min = [0.0, 0.0]
+max = [0.4, 0.6]
+"""
+SCENES = {
+    # the three solvers on a dam break (600 particles)
+    "wcsph": '[pressure]\nsolver = "wcsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01\n'
+             + BASE.format(materials="") + WATER,
+    "dfsph": '[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01\n'
+             + BASE.format(materials="") + WATER,
+    "iisph": '[pressure]\nsolver = "iisph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01\n'
+             + BASE.format(materials="") + WATER,
+    # two fluids meeting: density contrast, Morris viscosity, CSF interfacial tension
+    "contrast": """[time]\nmax_dt = 0.001\n[pressure]\nsolver = "dfsph"
+[viscosity]\nmethod = "morris1997"\n[multiphase]\nformulation = "density_contrast"
+[interfacial_tension]\nmethod = "morris2000"
+[[interfaces]]\nmaterials = ["water", "oil"]\ntension = 0.05
+""" + BASE.format(materials='[[materials]]\nname = "oil"\ndensity = 800.0\nviscosity = 1.0e-3\n')
+    + """
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.3, 0.5]
+[[fluid_blocks]]\nmaterial = "oil"\nmin = [0.9, 0.0]\nmax = [1.2, 0.5]
+""",
+    # Akinci's cohesion, curvature and adhesion: three passes between refreshes
+    "tension": """[pressure]\nsolver = "wcsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
+[surface_tension]\nmethod = "akinci2013"
+""" + BASE.format(materials="surface_tension = 0.5\nadhesion = 0.5\n") + """
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.1, 0.0]\nmax = [0.5, 0.4]
+""",
+}
+
+
+def _mpiexec() -> str:
+    """The launcher of the MPICH wheel beside this Python (the test extra installs it)."""
+    beside = Path(sys.executable).parent / "mpiexec"
+    found = str(beside) if beside.exists() else shutil.which("mpiexec")
+    assert found, "mpiexec not found: pip install -e '.[test]' installs MPICH's wheel"
+    return found
+
+
+def _environment() -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PMI_", "OMPI_", "PMIX"))}
+    env.pop("NUMBA_NUM_THREADS", None)
+    return env
+
+
+@pytest.fixture(scope="module")
+def scene_dir(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("scenes")
+    for name, text in SCENES.items():
+        (folder / f"{name}.toml").write_text(f'name = "{name}"\n' + text, encoding="utf-8")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def serial(scene_dir, tmp_path_factory) -> Path:
+    """Every scene stepped in this process, without MPI."""
+    sys.path.insert(0, str(HERE))
+    try:
+        import mpi_driver
+    finally:
+        sys.path.remove(str(HERE))
+    out = tmp_path_factory.mktemp("serial")
+    for name in SCENES:
+        mpi_driver.run(scene_dir / f"{name}.toml", STEPS, out, skew=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def launched(scene_dir, tmp_path_factory):
+    """``launched(P, names, *flags)``: the driver on P processes (each set run once)."""
+    done: dict = {}
+
+    def launch(processes: int, names: tuple[str, ...], *flags: str) -> Path:
+        key = (processes, names, flags)
+        if key not in done:
+            out = tmp_path_factory.mktemp(f"p{processes}")
+            cmd = [_mpiexec(), "-n", str(processes), sys.executable, str(DRIVER), str(out),
+                   str(STEPS), *flags, *(str(scene_dir / f"{n}.toml") for n in names)]
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600,
+                                  env=_environment())
+            assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+            done[key] = out
+        return done[key]
+
+    return launch
+
+
+def _load(folder: Path, name: str) -> dict:
+    with np.load(folder / f"{name}.npz") as data:
+        return {k: data[k] for k in data.files}
+
+
+def _assert_same(one: dict, many: dict, rtol: float) -> None:
+    np.testing.assert_array_equal(many["particle_id"], one["particle_id"])
+    for field in ("position", "velocity", "density", "pressure"):
+        scale = float(np.max(np.abs(one[field]))) or 1.0
+        deviation = float(np.max(np.abs(many[field] - one[field])))
+        assert deviation <= rtol * scale, (field, deviation / scale)
+    np.testing.assert_array_equal(many["pressure_iterations"], one["pressure_iterations"])
+    np.testing.assert_array_equal(many["divergence_iterations"], one["divergence_iterations"])
+    np.testing.assert_array_equal(many["dt"], one["dt"])
+
+
+# the process counts of each scene: P = 1..4 for WCSPH, the others on 2 and 3
+RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast"),
+        3: ("wcsph", "dfsph", "contrast", "tension"), 4: ("wcsph", "contrast")}
+
+
+@pytest.mark.parametrize("processes", [1, 2, 3, 4])
+def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
+    """100 steps of the WCSPH dam break: positions to 1e-12 relative, the count exact."""
+    many = _load(launched(processes, RUNS[processes]), "wcsph")
+    one = _load(serial, "wcsph")
+    _assert_same(one, many, 1e-12)
+    assert np.all(many["count"] == one["position"].shape[0])
+
+
+@pytest.mark.parametrize(("processes", "name"), [(2, "dfsph"), (3, "dfsph"), (2, "iisph"),
+                                                 (2, "contrast"), (3, "contrast"),
+                                                 (4, "contrast"), (3, "tension")])
+def test_models_equal_one_process(serial, launched, processes, name):
+    """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
+    and CSF tension, and Akinci's surface tension: positions to 1e-10 relative."""
+    one = _load(serial, name)
+    many = _load(launched(processes, RUNS[processes]), name)
+    _assert_same(one, many, 1e-10)
+    if name in ("dfsph", "iisph", "contrast"):
+        assert np.all(one["pressure_iterations"] >= 2)  # every solve refreshes the ghosts
+
+
+def test_particles_migrate_and_the_count_stays_exact(serial, launched):
+    """Particles cross the cuts (the dam break's front runs through every piece), and the
+    pieces' counts add up to the particles at every step."""
+    many = _load(launched(3, RUNS[3]), "dfsph")
+    assert int(many["migrated"]) > 50
+    assert np.all(many["count"] == 600)
+
+
+def test_fluid_on_one_process_is_rebalanced(serial, launched):
+    """Pieces cut so that process 0 owns every particle are re-cut at the first step: every
+    step runs within the 10 % imbalance, and the particles are those of one process."""
+    many = _load(launched(2, ("dfsph",), "--skew"), "dfsph")
+    assert int(many["recuts"]) >= 2  # the start's cut and the re-cut of the skewed pieces
+    assert float(many["imbalance"].max()) <= REBALANCE
+    _assert_same(_load(serial, "dfsph"), many, 1e-12)
+
+
+@pytest.mark.parametrize(("depth", "name"), [(1, "dfsph"), (2, "tension")])
+def test_a_short_halo_gives_other_particles(serial, launched, depth, name):
+    """A halo of one cell for DFSPH (the density, then the force read two cells deep), or of
+    two for Akinci's tension (density, normals, force: three), changes the particles: the
+    equality checks above can fail."""
+    many = _load(launched(2, (name,), f"--depth={depth}"), name)
+    one = _load(serial, name)
+    assert float(np.max(np.abs(many["position"] - one["position"]))) > 1e-6
+
+
+# ---------------------------------------------------------------- the command line
+def _descendants(pid: int) -> list[int]:
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            children.setdefault(int(stat.rsplit(")", 1)[1].split()[1]), []).append(
+                int(entry.name))
+    found, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.append(child)
+            todo.append(child)
+    return found
+
+
+RUN_ARGS = ["--until", "0.4", "--no-progress", "--set", "output.checkpoint_every=1",
+            "--set", "output.fps=100"]
+
+
+def _cli(processes: int, scene: Path, out: Path, *extra: str):
+    return subprocess.run([_mpiexec(), "-n", str(processes), sys.executable, "-m", "multisph",
+                           "run", str(scene), "--out", str(out), *RUN_ARGS, *extra],
+                          capture_output=True, text=True, timeout=600, env=_environment())
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_kill_9_then_resume_on_the_same_and_another_count(scene_dir, tmp_path):
+    """`mpiexec -n 2 multisph run` with one process killed by SIGKILL after step 100; the
+    run folder resumed with `--resume` on 2 and on 3 processes ends in the checkpoint and the
+    frames of the uninterrupted run on one process, bit for bit."""
+    from multisph.runner import run_scene
+    from multisph.scene import Scene
+
+    scene = scene_dir / "dfsph.toml"
+    full = tmp_path / "full"
+    run_scene(Scene.from_toml(scene, ["output.checkpoint_every=1", "output.fps=100"]),
+              full, until=0.4, progress=False)
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([_mpiexec(), "-n", "2", sys.executable, "-m", "multisph", "run",
+                             str(scene), "--out", str(killed), *RUN_ARGS],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env=_environment())
+    deadline = time.monotonic() + 300
+    try:
+        while time.monotonic() < deadline:
+            step = max((int(p.stem.split("_")[1])
+                        for p in (killed / "checkpoints").glob("checkpoint_*.h5")), default=0) \
+                if (killed / "checkpoints").is_dir() else 0
+            if step >= 100 or proc.poll() is not None:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        ranks = [p for p in _descendants(proc.pid)
+                 if b"multisph" in Path(f"/proc/{p}/cmdline").read_bytes()]
+        assert len(ranks) == 2
+        os.kill(ranks[-1], signal.SIGKILL)
+        assert proc.wait(timeout=120) != 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    again = tmp_path / "again"
+    shutil.copytree(killed, again)
+    # a lock left by the killed run names a dead process: the resumed run takes the folder
+    for processes, folder in ((2, killed), (3, again)):
+        done = _cli(processes, scene, folder, "--resume")
+        assert done.returncode == 0, done.stderr[-2000:]
+        a, meta_a = load_checkpoint(latest_checkpoint(full / "checkpoints"))
+        b, meta_b = load_checkpoint(latest_checkpoint(folder / "checkpoints"))
+        assert meta_b["step_count"] == meta_a["step_count"]
+        for name in a:
+            np.testing.assert_array_equal(b[name], a[name], err_msg=name)
+        frames = sorted(p.name for p in (full / "frames").iterdir())
+        assert sorted(p.name for p in (folder / "frames").iterdir()) == frames
+        assert (folder / "frames" / frames[-1]).read_bytes() == \
+            (full / "frames" / frames[-1]).read_bytes()
+
+
+def test_unsupported_models_are_refused(tmp_path):
+    """A scene with heat under mpiexec: one error line naming what does not run on several
+    processes and the key, exit status 2."""
+    scene = tmp_path / "hot.toml"
+    scene.write_text('name = "hot"\n' + SCENES["wcsph"].replace(
+        '[viscosity]', '[heat]\nmethod = "cleary1999"\n[viscosity]', 1).replace(
+        'density = 1000.0\n', 'density = 1000.0\nconductivity = 0.6\nspecific_heat = 4186.0\n',
+        1), encoding="utf-8")
+    done = _cli(2, scene, tmp_path / "out")
+    assert done.returncode == 2, done.stderr
+    errors = [line for line in done.stderr.splitlines() if line.startswith("multisph: error")]
+    assert len(errors) == 1 and "heat" in errors[0] and "[heat]" in errors[0], done.stderr
