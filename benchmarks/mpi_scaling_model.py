@@ -4,8 +4,8 @@
         [--bandwidth-gbs 2.0] [--pack-gbs 5.0] [--call-us 10] [--compute-scale 1.0]
         [--surface 1.5] [--imbalance 1.05]
 
-multisph has no MPI backend yet; this is the study on paper that issue 26 asks for, for the
-machines this VM cannot be. Its inputs:
+The study on paper of how multisph's domain-decomposed DFSPH step (multisph.parallel) scales
+on the machines this VM cannot be. Its inputs:
 
 - **Compute:** the per-pass times of ``benchmarks/profile_passes.py`` on the benchmark dam break
   (59,319 particles, DFSPH, float32, 2 threads on 2 cores), with the calls per step of that run
@@ -17,17 +17,21 @@ machines this VM cannot be. Its inputs:
   is ``--surface`` times a cube's (Morton pieces are less compact than cubes; 1.5 assumed). It
   needs a halo of one support radius (2 spacings) around it: H = surface x ((a + 4)^3 - a^3)
   particles, received from up to 26 neighbouring pieces.
-- **Exchanges per step** (one message to each neighbouring piece per exchange): positions,
-  velocities, mass and rest density after the neighbour search (32 B per halo particle); the
-  density and the DFSPH factor (8 B); in every solver iteration the stiffness kappa (4 B) and
-  the velocities (12 B), as two exchanges; the velocities before viscosity (12 B); migration
-  (32 B for 1 % of the halo) once per step. One allreduce per solver iteration (the density
-  error) and one per step (the time step), each log2(P) latencies.
+- **Exchanges per step** (one message to each neighbouring piece per exchange), as
+  multisph.parallel.domain makes them: the halo rebuilt with every state array before the
+  neighbour search (84 B per halo particle in float32); the densities and weights after the
+  density pass (12 B); the velocities after each of the two warm starts and after v += dt a
+  (12 B each); in every solver iteration the stiffness kappa (4 B) and then the velocities
+  (12 B), as two exchanges; migration (84 B for 1 % of the halo). One allreduce per solver
+  iteration (the mean density error) and five per step (the imbalance, the time step, the
+  largest speed, the removed particles, the viscous step limit), each log2(P) latencies.
 - **Network:** latency ``--latency-us`` per message and ``--bandwidth-gbs`` per process
   (defaults: 2 us and 2 GB/s, a 100-200 Gb/s InfiniBand or Slingshot link shared by the cores
   of a node, no overlap of communication with computation); packing and unpacking the halo
   buffers at ``--pack-gbs`` of memory bandwidth each way; ``--call-us`` of Python and mpi4py
   overhead per message and per reduction (a non-blocking send or receive called from Python).
+- **Work on the halo:** none beyond the exchanges: the ghosts have empty neighbour rows
+  (multisph.parallel.domain), so a pass over pairs costs what the owned particles cost.
 - **Load balance:** the slowest piece sets the step: compute x ``--imbalance`` (1.05: within the
   re-cut threshold of 10 % the issue sets, on average halfway to it).
 
@@ -66,12 +70,12 @@ def halo_particles(owned: float, surface: float) -> float:
 def exchanges(profile: dict) -> list[tuple[str, float, float]]:
     """(what, bytes per halo particle, times per step) of the step's halo exchanges."""
     iterations = profile["mean_iterations"]["pressure"] + profile["mean_iterations"]["divergence"]
-    return [("positions, velocities, mass, rest density", 32.0, 1.0),
-            ("density and DFSPH factor", 8.0, 1.0),
+    return [("the halo rebuilt, every state array", 84.0, 1.0),
+            ("densities and weights after the density pass", 12.0, 1.0),
+            ("velocities after the warm starts and v += dt a", 12.0, 3.0),
             ("kappa, every solver iteration", 4.0, iterations),
             ("velocities, every solver iteration", 12.0, iterations),
-            ("velocities before viscosity", 12.0, 1.0),
-            ("migration (1 % of the halo)", 0.32, 1.0)]
+            ("migration (1 % of the halo)", 0.84, 1.0)]
 
 
 def predict(profile: dict, total: float, processes: int, args) -> dict:
@@ -94,7 +98,7 @@ def predict(profile: dict, total: float, processes: int, args) -> dict:
         messages += count * neighbours
         volume += count * size * halo
     iterations = profile["mean_iterations"]["pressure"] + profile["mean_iterations"]["divergence"]
-    reductions = (iterations + 1.0) * math.ceil(math.log2(processes))
+    reductions = (iterations + 5.0) * math.ceil(math.log2(processes))
     call = args.call_us * 1e-6
     comm = (messages * (latency + call) + volume / bandwidth + reductions * (latency + call)
             + 2.0 * volume / (args.pack_gbs * 1e9))

@@ -335,17 +335,26 @@ class Simulation:
             # first, so that a growing storage does not coexist with the old one); both lists
             # visit the fluid particles in cell order
             self.fluid_neighbors = self.boundary_neighbors = None
-            self.fluid_neighbors = find_neighbors(pos, pos, self.grid, cell_start, order,
+            # under MPI the ghosts get empty rows: every value a pass reads from a ghost comes
+            # from its owner (multisph.parallel.domain), so passes skip them
+            query, query_order = pos, order
+            if self.parallel is not None:
+                query, query_order = pos[:self.owned_count], order[order < self.owned_count]
+            self.fluid_neighbors = find_neighbors(query, pos, self.grid, cell_start, order,
                                                   self.kernel_kind, exclude_self=True,
                                                   weights=self.formulation.neighbor_weights(self),
-                                                  buffers=self._fluid_pairs, query_order=order)
+                                                  buffers=self._fluid_pairs,
+                                                  query_order=query_order)
             samples = self.boundary_samples
-            self.boundary_neighbors = find_neighbors(pos, samples.position, self.grid,
+            self.boundary_neighbors = find_neighbors(query, samples.position, self.grid,
                                                      self._b_cell_start, self._b_order,
                                                      self.kernel_kind, exclude_self=False,
                                                      weights=samples.volume,
                                                      buffers=self._boundary_pairs,
-                                                     query_order=order)
+                                                     query_order=query_order)
+            if self.parallel is not None:
+                self.fluid_neighbors = self.fluid_neighbors.padded(pos.shape[0])
+                self.boundary_neighbors = self.boundary_neighbors.padded(pos.shape[0])
             if self.volume_maps:
                 self.boundary, self.boundary_neighbors = self.volume_maps.extend(
                     self, samples, self.boundary_neighbors)
@@ -428,6 +437,8 @@ class Simulation:
         tutorial eq. 6 and Akinci 2012 eq. 6; density contrast: rho~_i = m_i delta_i), and the
         solver fields that go with them."""
         self.fields = self.formulation.update(self)
+        if self.parallel is not None:  # the ghosts' densities and weights from their owners
+            self.parallel.refresh_fields(self)
         return self.fields
 
     def state_changed(self) -> None:

@@ -523,6 +523,20 @@ class NeighborList:
     gradient: np.ndarray  # (storage, dim)
     kernel_sum: np.ndarray | None = None  # (n,) sum_j weights_j W_ij, if weights were given
 
+    def padded(self, count: int) -> NeighborList:
+        """The list with empty rows for query particles n..count-1 appended (an MPI piece's
+        ghosts, multisph.parallel.domain)."""
+        n = self.end.shape[0]
+        extra = count - n
+        if extra <= 0:
+            return self
+        used = self.start[n]
+        kernel_sum = None if self.kernel_sum is None else np.concatenate(
+            [self.kernel_sum, np.zeros(extra, dtype=self.kernel_sum.dtype)])
+        return NeighborList(np.concatenate([self.start[:n], np.full(extra + 1, used)]),
+                            np.concatenate([self.end, np.full(extra, used)]), self.index,
+                            self.gradient, kernel_sum)
+
     @property
     def pair_count(self) -> int:
         return int(self.counts().sum())

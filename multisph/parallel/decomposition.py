@@ -20,13 +20,14 @@ import numpy as np
 
 from multisph.neighbors.grid import Grid
 
-HALO_CELLS = 3
-"""Depth of the halo in grid cells (one cell is at least one support radius). A particle's
-value after m passes over neighbours depends on particles up to m cells away; the halo is
-rebuilt from the owners before every step and the solvers' iterates are refreshed after every
-iteration (:mod:`multisph.parallel.domain`), so the deepest chain of passes between two
-refreshes must fit: the density and the viscous or pressure force after it (two passes), or a
-tension model's normals and force after the density (three)."""
+HALO_CELLS = 1
+"""Depth of the halo in grid cells (a cell is at least one support radius wide): one, as every
+value a pass reads from a neighbour is brought to the ghosts from their owners after the pass
+that writes it (:mod:`multisph.parallel.domain`). Measured on the scenes of
+tests/parallel/test_mpi.py: without the refresh of the densities after the density pass the
+particles differ from one process's; with it and the refreshes of the solvers' iterates, one
+cell gives the particles of one process for WCSPH, DFSPH, IISPH, density contrast with CSF
+tension and, with its normals refreshed, Akinci's surface tension."""
 
 _BITS = 21  # bits per axis of a 3D Morton key (63 in all)
 

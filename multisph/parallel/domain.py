@@ -2,17 +2,22 @@
 
 Each process owns the particles of a run of whole grid cells in Morton order
 (:mod:`multisph.parallel.decomposition`) and holds, after them, ghost copies of the particles
-within :data:`~multisph.parallel.decomposition.HALO_CELLS` cells of its piece. The simulation
-runs unchanged on owned + ghost particles; the domain
+within one cell (one support radius) of its piece. The simulation runs unchanged on owned +
+ghost particles, the ghosts with empty neighbour rows (a pass over pairs skips them); the
+domain
 
 - before every step (:meth:`Domain.distribute`, from ``Simulation.prepare``): drops the
   ghosts, moves the particles whose cell another process owns to it (migration), re-cuts the
   pieces when the largest holds more than :data:`REBALANCE` above the mean, and rebuilds the
   ghosts from their owners' current values (every state array);
-- refreshes the pressure solvers' iterates (velocities and stiffness) on the ghosts after
-  every iteration (:meth:`Domain.refresh`), so that a solve of any length stays exact;
+- after every pass that writes what a later pass reads from neighbours, brings the ghosts'
+  values from their owners (:meth:`Domain.refresh`, called through
+  ``Simulation.halo_refresh``): the densities and weights after the density pass, the
+  velocities after v += dt a and after every warm start and solver iteration, the stiffness of
+  every iteration before it is applied, Akinci's normals before the force that reads them;
 - reduces the global figures over the owned particles only: the time step (a minimum), the
-  largest speed (a maximum), the solvers' mean errors (a sum), the removed particles;
+  largest speed (a maximum), the solvers' mean errors (a sum), the removed particles, the
+  phases' extreme rest densities and viscosities of the step limits;
 - gathers the owned particles to process 0 in the order of one process for frames, logs and
   checkpoints (:meth:`Domain.gather`), so that every output is the one a single process
   writes and a run resumes on any number of processes.
@@ -24,6 +29,9 @@ one process by a key: the rank of the particle in one process's arrays, renewed 
 process sorts its arrays by cell (``[simulation] sort_interval``) as cell * 2^20 + the rank
 within the cell, and carried along when a particle migrates. Ghosts follow their owner's
 order, so a cell's particles appear in the same order on every process that holds them.
+The solvers' mean errors are sums over processes of sums over owned particles: their rounding
+differs from one process's by about 1e-16 relative, which changes an iteration count only for
+an error within that distance of its tolerance.
 """
 
 from __future__ import annotations
@@ -179,8 +187,10 @@ class Domain:
 
     def mean(self, local_mean: float, count: int) -> float:
         """The mean over all owned particles of a mean ``local_mean`` over ``count``."""
-        total = self.sum(count)
-        return self.sum(local_mean * count) / max(total, 1)
+        if self.size == 1:
+            return local_mean
+        total, count = self.sum(np.array([local_mean * count, float(count)]))
+        return float(total / max(count, 1.0))
 
     def total_count(self) -> int:
         return int(self.sum(self.owned))
@@ -297,6 +307,17 @@ class Domain:
                     a[begin:end] = values
         self.messages += 1
         self.exchange_time += _time.perf_counter() - start
+
+    def refresh_fields(self, sim: Simulation) -> None:
+        """The solver fields of the formulation (the densities, the neighbours' weights and
+        scales) on the ghosts from their owners, after every density computation."""
+        seen, arrays = set(), []
+        for values in (*sim.fields[:4], sim.state.density):
+            if (isinstance(values, np.ndarray) and values.shape[:1] == (sim.state.count,)
+                    and values.flags.writeable and id(values) not in seen):
+                seen.add(id(values))
+                arrays.append(values)
+        self.refresh(*arrays)
 
     # ------------------------------------------------------------------- outputs
     def gather(self, sim: Simulation) -> ParticleState | None:

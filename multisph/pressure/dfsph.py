@@ -168,9 +168,10 @@ class DFSPH(PressureSolver):
                 self.relaxation, k, sim.volume_maps.extra_count, sim.owned_count,
             )
             error = sim.global_mean(error, sim.owned_count)
+            sim.halo_refresh(k)  # the neighbours' stiffness, then the velocities it changed
             passes.accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, k, dt)
-            sim.halo_refresh(s.velocity, k)
+            sim.halo_refresh(s.velocity)
             total += k
             wall.update(sim, total, dt, s.velocity)
             iterations += 1

@@ -125,10 +125,11 @@ class IISPH(DFSPH):
                                         *pairs, sim.boundary.velocity, dt, self.clamp_negative,
                                         self.relaxation, k, change, sim.owned_count)
             error = sim.global_mean(error, sim.owned_count)
+            sim.halo_refresh(change, k)  # the neighbours' change, then the velocities
             # the velocities now lag the pressures by this sweep's change: apply it
             accelerate(change, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, change, dt)
-            sim.halo_refresh(s.velocity, k)
+            sim.halo_refresh(s.velocity)
             wall.update(sim, k, dt, s.velocity)
             iterations += 1
             converged = error <= self.max_density_error and iterations >= self.min_iterations

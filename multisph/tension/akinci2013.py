@@ -240,6 +240,7 @@ class Akinci2013(TensionModel):
         normal = sim.scratch("akinci_normal", s.acceleration)
         akinci_normals(s.mass, s.density, s.material, gamma, fl.start, fl.end, fl.index,
                        fl.gradient, h, normal)
+        sim.halo_refresh(normal)  # under MPI: the ghosts' normals, which the force reads
         akinci_acceleration(s.position, s.mass, s.density, s.rest_density, s.material, gamma,
                             normal, fl.start, fl.end, fl.index, h,
                             cohesion_normalisation(h, sim.dim), sim.period, s.acceleration)

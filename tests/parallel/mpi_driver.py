@@ -5,10 +5,11 @@ writes, from process 0, every scene's particles after the steps and its per-step
 
 OUT/<scene stem>.npz: position, velocity, density, pressure, particle_id (one process's
 order), the pressure and divergence iterations and dt of every step, the particle count of
-every step (summed over the pieces), the particles that migrated, the re-cuts and the largest
-imbalance after the first step. With ``--skew`` the pieces are first cut so that process 0
+every step (summed over the pieces), the particles that migrated, the re-cuts, the imbalance
+of every step and whether it blew up (its steps end there). With ``--skew`` the pieces are first cut so that process 0
 owns every particle (a run whose fluid starts on one process); ``--depth=N`` sets the halo's
-depth in cells.
+depth in cells and ``--no-field-refresh`` leaves the ghosts' densities as their own
+(incomplete) sums.
 """
 
 from __future__ import annotations
@@ -20,9 +21,9 @@ import numpy as np
 
 from multisph.parallel import Domain, world
 from multisph.scene import Scene
-from multisph.simulation import Simulation
+from multisph.simulation import BlowUpError, Simulation
 
-DEPTH = 0  # --depth=N: a halo of N cells instead of the default (to show a short one fails)
+DEPTH = None  # --depth=N: a halo of N cells instead of the default (to show a short one fails)
 
 
 def run(path: Path, steps: int, out: Path, skew: bool) -> None:
@@ -31,7 +32,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
     domain = None
     if comm is not None:
         domain = Domain(comm)
-        domain.depth = DEPTH or domain.depth
+        domain.depth = domain.depth if DEPTH is None else DEPTH
         domain.pin_threads()
         sim.distribute(domain)
         if skew:  # every particle on process 0 (the pieces re-cut at the first step)
@@ -46,8 +47,13 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
             sim.state_changed()
     figures = {"pressure_iterations": [], "divergence_iterations": [], "dt": [], "count": [],
                "imbalance": []}
+    blew_up = False
     for _ in range(steps):
-        info = sim.step()
+        try:
+            info = sim.step()
+        except BlowUpError:  # on every process at once (the speed is a global maximum)
+            blew_up = True
+            break
         figures["pressure_iterations"].append(info.get("pressure_iterations", 0))
         figures["divergence_iterations"].append(info.get("divergence_iterations", 0))
         figures["dt"].append(info["dt"])
@@ -61,12 +67,14 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
         out.mkdir(parents=True, exist_ok=True)
         np.savez(out / f"{path.stem}.npz", position=state.position, velocity=state.velocity,
                  density=state.density, pressure=state.pressure, particle_id=state.particle_id,
-                 migrated=migrated, recuts=recuts,
+                 migrated=migrated, recuts=recuts, blew_up=blew_up,
                  **{k: np.asarray(v) for k, v in figures.items()})
 
 
 def main(argv: list[str]) -> None:
     skew = "--skew" in argv
+    if "--no-field-refresh" in argv:  # the densities' refresh off (it must change the result)
+        Domain.refresh_fields = lambda self, sim: None
     global DEPTH
     for a in argv:
         if a.startswith("--depth="):

@@ -1,8 +1,8 @@
 """MPI domain decomposition (multisph.parallel): P = 1..4 processes (oversubscribed on two
 cores) give the particles of one process without MPI, for WCSPH, DFSPH and IISPH, density
 contrast with interfacial tension and surface tension; migration keeps the count; a run
-whose fluid starts on one process is re-balanced; a halo too short for the passes between
-refreshes gives other particles (so the equality can fail); a process killed with SIGKILL is
+whose fluid starts on one process is re-balanced; without the halo or the refresh of its
+densities the particles differ (so the equality can fail); a process killed with SIGKILL is
 resumed, on the same and on another number of processes, to the uninterrupted run's state."""
 
 from __future__ import annotations
@@ -189,14 +189,15 @@ def test_fluid_on_one_process_is_rebalanced(serial, launched):
     _assert_same(_load(serial, "dfsph"), many, 1e-12)
 
 
-@pytest.mark.parametrize(("depth", "name"), [(1, "dfsph"), (2, "tension")])
-def test_a_short_halo_gives_other_particles(serial, launched, depth, name):
-    """A halo of one cell for DFSPH (the density, then the force read two cells deep), or of
-    two for Akinci's tension (density, normals, force: three), changes the particles: the
-    equality checks above can fail."""
-    many = _load(launched(2, (name,), f"--depth={depth}"), name)
-    one = _load(serial, name)
-    assert float(np.max(np.abs(many["position"] - one["position"]))) > 1e-6
+@pytest.mark.parametrize("flag", ["--depth=0", "--no-field-refresh"])
+def test_without_the_halo_or_its_refresh_the_particles_differ(serial, launched, flag):
+    """No ghosts at all (measured: a blow-up at step 34), or ghosts whose densities are their
+    own incomplete sums instead of their owners' (the refresh after the density pass off),
+    change DFSPH's particles: the equality checks above can fail."""
+    many = _load(launched(2, ("dfsph",), flag), "dfsph")
+    one = _load(serial, "dfsph")
+    assert not one["blew_up"]
+    assert many["blew_up"] or float(np.max(np.abs(many["position"] - one["position"]))) > 1e-6
 
 
 # ---------------------------------------------------------------- the command line
