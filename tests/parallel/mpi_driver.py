@@ -7,9 +7,9 @@ OUT/<scene stem>.npz: position, velocity, density, pressure, particle_id (one pr
 order), the pressure and divergence iterations and dt of every step, the particle count of
 every step (summed over the pieces), the particles that migrated, the re-cuts, the imbalance
 of every step and whether it blew up (its steps end there). With ``--skew`` the pieces are
-first cut so that process 0 owns every particle (a run whose fluid starts on one process); ``--depth=N`` sets the halo's
-depth in cells and ``--no-field-refresh`` leaves the ghosts' densities as their own
-(incomplete) sums.
+first cut so that process 0 owns every particle (a run whose fluid starts on one process);
+``--depth=N`` sets the halo's depth in cells and ``--no-field-refresh`` leaves the ghosts'
+densities as their own (incomplete) sums.
 """
 
 from __future__ import annotations
