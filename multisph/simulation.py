@@ -321,9 +321,7 @@ class Simulation:
             pos = self.state.position
             _, cell_start, order = build_cells(pos, self.grid)
             if self.parallel is not None:
-                # the domain keeps one process's order (its keys); the layout changes every
-                # step, so the lists are built without the last counts
-                self._fluid_pairs.counts = self._boundary_pairs.counts = None
+                pass  # the domain keeps one process's order (its keys; prepare)
             elif self.step_count % self.sort_interval == 0:
                 self.state.take(order)  # memory order follows the grid: cache-friendly passes
                 self._fluid_pairs.reorder(order)  # last neighbour counts, for a one-pass list
@@ -450,7 +448,12 @@ class Simulation:
         """Neighbours and position-dependent quantities for the current positions."""
         if self.parallel is not None:
             with self.timer("exchange"):
-                self.parallel.distribute(self, self.step_count % self.sort_interval == 0)
+                kept = self.parallel.distribute(self, self.step_count % self.sort_interval == 0)
+            for pairs in (self._fluid_pairs, self._boundary_pairs):  # the rows' last sizes
+                if kept is None:
+                    pairs.counts = None
+                elif kept is not True:
+                    pairs.reorder(kept)
         for effect in self.effects:
             effect.prepare_particles(self)
         self.update_neighbors()

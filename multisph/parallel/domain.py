@@ -151,6 +151,7 @@ class Domain:
         self.exchange_time = 0.0  # wall seconds in messages and their packing
         self.messages = 0  # exchanges (migrations, halos, refreshes, reductions)
         self.migrated = 0  # particles this process handed to another
+        self._halo_cache = None  # (cut, cells, their halo_targets rows)
 
     def pin_threads(self) -> None:
         """Share this machine's cores among its processes: each gets cores / (processes on
@@ -232,11 +233,15 @@ class Domain:
             sim.state.take(np.arange(self.owned))
         self._ghost_rows = []
 
-    def distribute(self, sim: Simulation, sort: bool) -> None:
+    def distribute(self, sim: Simulation, sort: bool):
         """Before a step's neighbour search: migration, re-cut, the sort's new keys
-        (``sort``: one process sorts its arrays now), the ghosts."""
+        (``sort``: one process sorts its arrays now), the ghosts. Returns how the owned rows
+        moved since the last step, for the neighbour lists' row sizes: None (particles came or
+        went), True (unchanged) or the permutation of the sort."""
         self.drop_ghosts(sim)
         s = sim.state
+        if self.size == 1:  # one piece: no migration, no ghosts
+            return self._sort(sim) if sort else True
         _, mk = self._cells(sim, self.owned)
         piece = owners(mk, self.cuts)
         sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
@@ -246,20 +251,30 @@ class Domain:
             piece = owners(mk, self.cuts)
             sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
             self.imbalance = float(sizes.max() / max(sizes.mean(), 1e-300) - 1.0)
-        self._migrate(sim, piece)
+        moved = self._migrate(sim, piece)
+        kept = None if moved else True
         if sort:
-            cells, _ = self._cells(sim, self.owned)
-            order = np.lexsort((self.key, cells))
-            s.take(order)
-            cells = cells[order]
-            first = np.searchsorted(cells, cells, side="left")
-            within = np.arange(cells.size) - first
-            if within.size and within.max() >= (1 << KEY_SHIFT):
-                raise RuntimeError("more than 2^20 particles in one grid cell")
-            self.key = (cells << KEY_SHIFT) | within
+            order = self._sort(sim)
+            kept = None if moved else order
         self._build_ghosts(sim)
+        return kept
 
-    def _migrate(self, sim: Simulation, piece: np.ndarray) -> None:
+    def _sort(self, sim: Simulation) -> np.ndarray:
+        """The owned rows by cell, in one process's order within a cell, and their new keys
+        (cell << KEY_SHIFT | rank within the cell); returns the permutation."""
+        cells, _ = self._cells(sim, self.owned)
+        order = np.lexsort((self.key, cells))
+        sim.state.take(order)
+        cells = cells[order]
+        first = np.searchsorted(cells, cells, side="left")
+        within = np.arange(cells.size) - first
+        if within.size and within.max() >= (1 << KEY_SHIFT):
+            raise RuntimeError("more than 2^20 particles in one grid cell")
+        self.key = (cells << KEY_SHIFT) | within
+        return order
+
+    def _migrate(self, sim: Simulation, piece: np.ndarray) -> bool:
+        """Hand the rows of other pieces to their owners; whether any row came or went."""
         s = sim.state
         outgoing = [None if p == self.rank else self._pack(s, np.flatnonzero(piece == p))
                     for p in range(self.size)]
@@ -276,12 +291,13 @@ class Domain:
             s.take(order)
             self.key = self.key[order]
         self.owned = s.count
+        return bool(arrived) or stay.size != piece.size
 
     def _build_ghosts(self, sim: Simulation) -> None:
         s = sim.state
         cells, _ = self._cells(sim, self.owned)
         unique, inverse = np.unique(cells, return_inverse=True)
-        need = halo_targets(unique, sim.grid, self.cuts, self.rank, self.depth)[inverse]
+        need = self._halo_rows(unique, sim.grid)[inverse]
         self._sends = [np.flatnonzero(need[:, p]) for p in range(self.size)]
         outgoing = [self._pack(s, rows) if rows.size else None for rows in self._sends]
         incoming = self._alltoall(outgoing)
@@ -292,6 +308,29 @@ class Domain:
                 self._append(s, part, with_key=False)
             self._ghost_rows.append((begin, s.count))
         self.ghosts = s.count - self.owned
+
+    def _halo_rows(self, cells: np.ndarray, grid) -> np.ndarray:
+        """:func:`halo_targets` of the sorted unique ``cells``, from a cache of the cells met
+        since the last cut (the pieces' cells change little from step to step)."""
+        key = (self.cuts.tobytes(), self.depth)
+        if self._halo_cache is None or self._halo_cache[0] != key \
+                or self._halo_cache[1].size > 4 * max(cells.size, 1):
+            self._halo_cache = (key, np.zeros(0, dtype=np.int64),
+                                np.zeros((0, self.size), dtype=bool))
+        _, known, rows = self._halo_cache
+        at = np.minimum(np.searchsorted(known, cells), max(known.size - 1, 0))
+        hit = (known.size > 0) & (known[at] == cells) if known.size else \
+            np.zeros(cells.size, dtype=bool)
+        if not hit.all():
+            new = cells[~hit]
+            known = np.concatenate([known, new])
+            rows = np.concatenate([rows, halo_targets(new, grid, self.cuts, self.rank,
+                                                      self.depth)])
+            order = np.argsort(known, kind="stable")
+            known, rows = known[order], rows[order]
+            self._halo_cache = (key, known, rows)
+            at = np.searchsorted(known, cells)
+        return rows[at]
 
     def refresh(self, *arrays: np.ndarray) -> None:
         """The ghosts' rows of ``arrays`` (per-particle arrays of the current layout) from
