@@ -1,6 +1,6 @@
 """Strong and weak scaling of the MPI domain decomposition on this machine, P = 1 and 2.
 
-    python benchmarks/mpi_scaling.py [--radius 0.0125] [--steps 30] [--warmup 20]
+    python benchmarks/mpi_scaling.py [--radius 0.0125] [--steps 30] [--warmup 20] [--rounds 3]
 
 The benchmark dam break (benchmarks/scenes/benchmark_dam_break_r0.0125.toml: DFSPH, float32,
 59 k particles at r = 0.0125), each case in its own processes, one after the other:
@@ -12,6 +12,7 @@ The benchmark dam break (benchmarks/scenes/benchmark_dam_break_r0.0125.toml: DFS
 - ``1 core`` and ``P=2, 2N``: weak scaling, the block on one core without MPI against the
   block doubled along x (twice the particles) on two processes.
 
+The cases alternate for ``--rounds`` rounds, and each figure is the case's median over them.
 Per case: ms per step over ``--steps`` steps after ``--warmup``, the share of the step in the
 domain's exchanges (messages, packing, the halo's plan; the slowest process), the ghosts per
 owned particle, the peak and current memory of each process (VmHWM and VmRSS), and the model's
@@ -113,6 +114,7 @@ def main() -> None:
     parser.add_argument("--radius", type=float, default=0.0125)
     parser.add_argument("--steps", type=int, default=30)
     parser.add_argument("--warmup", type=int, default=20)
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--child", action="store_true")
     parser.add_argument("--double", action="store_true")
     args = parser.parse_args()
@@ -125,13 +127,19 @@ def main() -> None:
     cores = os.cpu_count() or 1
     cases = [("threads", 0, cores, False), ("P=1", 1, cores, False), ("P=2", 2, 1, False),
              ("1 core", 0, 1, False), ("P=2, 2N", 2, 1, True)]
-    rows = []
+    rounds: dict[str, list[dict]] = {name: [] for name, *_ in cases}
     wait_for_quiet(60.0)
     load = OtherLoad().start()
-    for name, processes, threads, double in cases:
-        rows.append(run_case(name, processes, threads, args, double))
-        print(json.dumps(rows[-1]), flush=True)
+    for _ in range(args.rounds):
+        for name, processes, threads, double in cases:
+            rounds[name].append(run_case(name, processes, threads, args, double))
+            print(json.dumps(rounds[name][-1]), flush=True)
     other = load.stop()
+    rows = []
+    for name, runs in rounds.items():  # the median round of each case, with every round's time
+        runs = sorted(runs, key=lambda r: r["ms_per_step"])
+        rows.append(runs[len(runs) // 2] | {"rounds_ms_per_step": [r["ms_per_step"]
+                                                                   for r in rounds[name]]})
     by = {r["case"]: r for r in rows}
     strong = by["threads"]["ms_per_step"] / by["P=2"]["ms_per_step"]
     weak = by["1 core"]["ms_per_step"] / by["P=2, 2N"]["ms_per_step"]
