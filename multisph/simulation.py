@@ -267,6 +267,10 @@ class Simulation:
         """The largest ``value`` over every MPI process (``value`` on one process)."""
         return value if self.parallel is None else self.parallel.max(value)
 
+    def global_sum(self, value: float) -> float:
+        """The sum of ``value`` over every MPI process (``value`` on one process)."""
+        return value if self.parallel is None else self.parallel.sum(value)
+
     def global_mean(self, local_mean: float, count: int) -> float:
         """A mean over the first ``count`` particles, over every MPI process."""
         if self.parallel is None:

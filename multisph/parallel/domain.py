@@ -113,8 +113,6 @@ UNSUPPORTED = (
     ("elastic solids", lambda sim: sim.elastic is not None, "[[materials]] elastic"),
     ("mixture models", lambda sim: sim.scene.settings["mixture"]["model"] != "none",
      "[mixture] model"),
-    ("heat and concentrations", lambda sim: sim.transport is not None,
-     "[heat] / [concentration]"),
     ("phase change", lambda sim: sim.phase_change is not None, "[phase_change]"),
     ("the implicit viscosity", lambda sim: sim.viscosity.name == "weiler2018",
      "[viscosity] method"),

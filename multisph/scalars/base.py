@@ -192,14 +192,14 @@ class ScalarTransport(Effect):
         return bound
 
     def substep_count(self, sim: Simulation, dt: float) -> int:
-        bound = self.diffusion_bound(sim)
+        bound = sim.global_min(self.diffusion_bound(sim))
         return max(1, math.ceil(dt / bound * (1.0 - 1e-12))) if bound < math.inf else 1
 
     # ------------------------------------------------------------------ the hook
     def transport(self, sim: Simulation, dt: float) -> None:
         s = sim.state
-        if not s.count or dt <= 0.0:
-            return
+        if dt <= 0.0 or (not s.count and sim.parallel is None):
+            return  # (an MPI piece without particles still joins the exchanges)
         fl, bl, b = sim.fluid_neighbors, sim.boundary_neighbors, sim.boundary
         volume = self.volumes(sim)
         dtype = np.float64  # the scalars are float64 in either precision (cleary1999)
@@ -244,6 +244,8 @@ class ScalarTransport(Effect):
                 # volume V0 (m_i = rho0_i V0) the species amount sum_i V0 C_i is kept exactly
                 # while the particles move and their kernel volumes change
                 concentration += h * rate * volume_ratio[:, None]
+            # under MPI: the ghosts' temperatures and concentrations from their owners
+            sim.halo_refresh(*[a for a in (temperature, concentration) if a.size])
         for k, name in enumerate(self.species):
             s.extra[species_field(name)][:] = concentration[:, k]
 
@@ -314,8 +316,10 @@ def flux_power(sim: Simulation, slots: list[tuple[int, float]], b_slot: np.ndarr
     contact = np.empty((s.count, len(slots)), dtype=s.dtype)
     wall_contact(s.position, b.position, b.volume, bl.start, bl.end, bl.index, bl.gradient,
                  b_slot, len(slots), sim.period, contact)
+    owned = sim.owned_count  # under MPI the shares are summed over the owned particles
     for e, (_, total) in enumerate(slots):
         weight = contact[:, e].astype(np.float64)
-        norm = weight.sum()
+        norm = weight[:owned].sum() if sim.parallel is None or owned else 0.0
+        norm = sim.global_sum(norm)
         if norm > 0.0:
             out += (total * weight / norm).astype(out.dtype)

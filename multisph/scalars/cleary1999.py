@@ -249,15 +249,17 @@ class Cleary1999Heat(HeatModel):
         if slots:
             flux_power(sim, slots, slot, out)
         x = s.position
+        owned = sim.owned_count  # under MPI a source is shared over the owned particles
         for src in self.sources:
             inside = np.all((x >= np.asarray(src["min"])) & (x <= np.asarray(src["max"])),
                             axis=1)
-            if not inside.any():
-                continue
+            inside[owned:] = False
             v = volume[inside].astype(np.float64)
             if "power" in src:
-                out[inside] += (src["power"] * v / v.sum()).astype(out.dtype)
-            else:
+                total = sim.global_sum(v.sum() if v.size else 0.0)
+                if total > 0.0:
+                    out[inside] += (src["power"] * v / total).astype(out.dtype)
+            elif v.size:
                 out[inside] += (src["power_density"] * v).astype(out.dtype)
         return out
 

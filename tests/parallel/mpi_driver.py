@@ -46,7 +46,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
             domain.cuts = np.full(domain.size - 1, np.iinfo(np.uint64).max, dtype=np.uint64)
             sim.state_changed()
     figures = {"pressure_iterations": [], "divergence_iterations": [], "dt": [], "count": [],
-               "imbalance": []}
+               "imbalance": [], "scalar_substeps": []}
     blew_up = False
     for _ in range(steps):
         try:
@@ -57,6 +57,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
         figures["pressure_iterations"].append(info.get("pressure_iterations", 0))
         figures["divergence_iterations"].append(info.get("divergence_iterations", 0))
         figures["dt"].append(info["dt"])
+        figures["scalar_substeps"].append(info.get("scalar_substeps", 0))
         figures["count"].append(sim.particle_count)
         figures["imbalance"].append(domain.imbalance if domain else 0.0)
     state = sim.state if domain is None else domain.gather(sim)
@@ -67,7 +68,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
         out.mkdir(parents=True, exist_ok=True)
         np.savez(out / f"{path.stem}.npz", position=state.position, velocity=state.velocity,
                  density=state.density, pressure=state.pressure, particle_id=state.particle_id,
-                 migrated=migrated, recuts=recuts, blew_up=blew_up,
+                 migrated=migrated, recuts=recuts, blew_up=blew_up, **state.extra,
                  **{k: np.asarray(v) for k, v in figures.items()})
 
 

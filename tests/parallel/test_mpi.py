@@ -64,6 +64,20 @@ SCENES = {
 [[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.3, 0.5]
 [[fluid_blocks]]\nmaterial = "oil"\nmin = [0.9, 0.0]\nmax = [1.2, 0.5]
 """,
+    # heat from a hot obstacle, a source and a flux wall, and a dye, in sub-steps
+    "heat": """[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
+[heat]\nmethod = "cleary1999"
+sources = [{ min = [0.0, 0.0], max = [0.2, 0.2], power = 2000.0 }]
+[concentration]\nmethod = "cleary1999"\nspecies = ["dye"]
+""" + BASE.format(materials="conductivity = 1.0e6\nspecific_heat = 4180.0\n"
+                  "temperature = 290.0\ndiffusivity = { dye = 1e-3 }\n") + """
+[[boundaries]]\ntype = "box_obstacle"\nmin = [0.6, 0.0]\nmax = [0.8, 0.08]\nlayers = 2
+thermal = "temperature"\ntemperature = 360.0
+[[boundaries]]\ntype = "box_obstacle"\nmin = [1.0, 0.0]\nmax = [1.1, 0.3]\nlayers = 2
+thermal = "flux"\nheat_flux = 5000.0
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.4, 0.6]
+concentration = { dye = 1.0 }
+""",
     # Akinci's cohesion, curvature and adhesion: three passes between refreshes
     "tension": """[pressure]\nsolver = "wcsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
 [surface_tension]\nmethod = "akinci2013"
@@ -146,8 +160,8 @@ def _assert_same(one: dict, many: dict, rtol: float) -> None:
 
 
 # the process counts of each scene: P = 1..4 for WCSPH, the others on 2 and 3
-RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast"),
-        3: ("wcsph", "dfsph", "contrast", "tension"), 4: ("wcsph", "contrast")}
+RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat"),
+        3: ("wcsph", "dfsph", "contrast", "tension", "heat"), 4: ("wcsph", "contrast")}
 
 
 @pytest.mark.parametrize("processes", [1, 2, 3, 4])
@@ -161,15 +175,24 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
 
 @pytest.mark.parametrize(("processes", "name"), [(2, "dfsph"), (3, "dfsph"), (2, "iisph"),
                                                  (2, "contrast"), (3, "contrast"),
-                                                 (4, "contrast"), (3, "tension")])
+                                                 (4, "contrast"), (3, "tension"),
+                                                 (2, "heat"), (3, "heat")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
-    and CSF tension, and Akinci's surface tension: positions to 1e-10 relative."""
+    and CSF tension, Akinci's surface tension, and heat with a dye (their sub-steps, the
+    temperatures and concentrations too): positions to 1e-10 relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
     if name in ("dfsph", "iisph", "contrast"):
         assert np.all(one["pressure_iterations"] >= 2)  # every solve refreshes the ghosts
+    if name == "heat":
+        np.testing.assert_array_equal(many["scalar_substeps"], one["scalar_substeps"])
+        assert one["scalar_substeps"].max() > 1
+        for field in ("temperature", "concentration_dye"):
+            scale = float(np.max(np.abs(one[field])))
+            assert float(np.max(np.abs(many[field] - one[field]))) <= 1e-10 * scale, field
+        assert one["temperature"].max() > 291.0  # the walls and the source heated it
 
 
 def test_particles_migrate_and_the_count_stays_exact(serial, launched):
@@ -282,14 +305,13 @@ def test_kill_9_then_resume_on_the_same_and_another_count(scene_dir, tmp_path):
 
 
 def test_unsupported_models_are_refused(tmp_path):
-    """A scene with heat under mpiexec: one error line naming what does not run on several
-    processes and the key, exit status 2."""
-    scene = tmp_path / "hot.toml"
-    scene.write_text('name = "hot"\n' + SCENES["wcsph"].replace(
-        '[viscosity]', '[heat]\nmethod = "cleary1999"\n[viscosity]', 1).replace(
-        'density = 1000.0\n', 'density = 1000.0\nconductivity = 0.6\nspecific_heat = 4186.0\n',
-        1), encoding="utf-8")
+    """A scene with particle shifting under mpiexec: one error line naming what does not run
+    on several processes and its key, exit status 2."""
+    scene = tmp_path / "shifted.toml"
+    scene.write_text('name = "shifted"\n' + SCENES["wcsph"].replace(
+        '[viscosity]', '[shifting]\nmethod = "lind2012"\n[viscosity]', 1), encoding="utf-8")
     done = _cli(2, scene, tmp_path / "out")
     assert done.returncode == 2, done.stderr
     errors = [line for line in done.stderr.splitlines() if line.startswith("multisph: error")]
-    assert len(errors) == 1 and "heat" in errors[0] and "[heat]" in errors[0], done.stderr
+    assert len(errors) == 1 and "shifting" in errors[0] and "[shifting]" in errors[0], \
+        done.stderr
