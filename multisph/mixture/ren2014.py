@@ -343,6 +343,8 @@ class Ren2014(MixtureModel):
         solids = self.solids(sim)
         if solids is not None:
             solids.after_drift(sim, self.drift, stress)
+        # under MPI: the ghosts' drift, fluxes and stress, which the fraction pass reads
+        sim.halo_refresh(self.drift, self.diffusive_flux, stress, self.settling)
         return stress
 
     def _fraction_pass(self, sim: Simulation, velocity: np.ndarray, drift: np.ndarray,
@@ -412,8 +414,10 @@ class Ren2014(MixtureModel):
         advance_fractions(s.volume_fraction, self.rate, s.dtype.type(dt), repaired)
         # what the clamping and renormalisation moved (log.csv), beyond round-off
         fixed = repaired > max(REPAIR_ROUND_OFF, 100.0 * float(np.finfo(s.dtype).eps))
-        self.repaired = (int(np.count_nonzero(fixed)),
-                         float(np.sum(repaired[fixed])) * sim.particle_volume)
+        fixed[sim.owned_count:] = False  # under MPI: the owned particles, summed over pieces
+        self.repaired = (int(sim.global_sum(int(np.count_nonzero(fixed)))),
+                         float(sim.global_sum(float(np.sum(repaired[fixed]))))
+                         * sim.particle_volume)
         if self.conserve_momentum:
             density, _, _, _ = self.phases(sim)
             exchange_momentum(s.volume_fraction, density, s.dtype.type(sim.particle_volume),

@@ -111,8 +111,11 @@ UNSUPPORTED = (
     ("emitters", lambda sim: bool(sim.emitters), "[[emitters]]"),
     ("volume maps", lambda sim: bool(sim.volume_maps), "[[boundaries]] representation"),
     ("elastic solids", lambda sim: sim.elastic is not None, "[[materials]] elastic"),
-    ("mixture models", lambda sim: sim.scene.settings["mixture"]["model"] != "none",
-     "[mixture] model"),
+    ("the divergence-free mixture model", lambda sim: sim.scene.settings["mixture"]["model"]
+     == "jiang2020", "[mixture] model"),
+    ("solid phases of a mixture", lambda sim: any(
+        m.get("solid_phase") for m in sim.scene.settings["materials"]),
+     "[[materials]] solid_phase"),
     ("phase change", lambda sim: sim.phase_change is not None, "[phase_change]"),
     ("the implicit viscosity", lambda sim: sim.viscosity.name == "weiler2018",
      "[viscosity] method"),
@@ -237,7 +240,6 @@ class Domain:
         moved since the last step, for the neighbour lists' row sizes: None (particles came or
         went), True (unchanged) or the permutation of the sort."""
         self.drop_ghosts(sim)
-        s = sim.state
         if self.size == 1:  # one piece: no migration, no ghosts
             return self._sort(sim) if sort else True
         _, mk = self._cells(sim, self.owned)

@@ -78,6 +78,13 @@ thermal = "flux"\nheat_flux = 5000.0
 [[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.4, 0.6]
 concentration = { dye = 1.0 }
 """,
+    # Ren et al.'s mixture of two phases settling (WCSPH, Morris viscosity)
+    "mixture": """[pressure]\nsolver = "wcsph"\nsound_speed = 20.0\n[viscosity]
+method = "morris1997"\n[mixture]\nmodel = "ren2014"\nslip = 5e-5
+""" + BASE.format(materials='viscosity = 1e-3\n[[materials]]\nname = "light"\ndensity = 500.0\n'
+                  'viscosity = 1e-3\n') + """
+[[fluid_blocks]]\nfractions = { water = 0.5, light = 0.5 }\nmin = [0.0, 0.0]\nmax = [0.4, 0.6]
+""",
     # Akinci's cohesion, curvature and adhesion: three passes between refreshes
     "tension": """[pressure]\nsolver = "wcsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
 [surface_tension]\nmethod = "akinci2013"
@@ -160,8 +167,9 @@ def _assert_same(one: dict, many: dict, rtol: float) -> None:
 
 
 # the process counts of each scene: P = 1..4 for WCSPH, the others on 2 and 3
-RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat"),
-        3: ("wcsph", "dfsph", "contrast", "tension", "heat"), 4: ("wcsph", "contrast")}
+RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture"),
+        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture"),
+        4: ("wcsph", "contrast")}
 
 
 @pytest.mark.parametrize("processes", [1, 2, 3, 4])
@@ -176,11 +184,13 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
 @pytest.mark.parametrize(("processes", "name"), [(2, "dfsph"), (3, "dfsph"), (2, "iisph"),
                                                  (2, "contrast"), (3, "contrast"),
                                                  (4, "contrast"), (3, "tension"),
-                                                 (2, "heat"), (3, "heat")])
+                                                 (2, "heat"), (3, "heat"), (2, "mixture"),
+                                                 (3, "mixture")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
-    and CSF tension, Akinci's surface tension, and heat with a dye (their sub-steps, the
-    temperatures and concentrations too): positions to 1e-10 relative."""
+    and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
+    temperatures and concentrations too) and Ren's mixture (the volume fractions too):
+    positions to 1e-10 relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
@@ -193,6 +203,11 @@ def test_models_equal_one_process(serial, launched, processes, name):
             scale = float(np.max(np.abs(one[field])))
             assert float(np.max(np.abs(many[field] - one[field]))) <= 1e-10 * scale, field
         assert one["temperature"].max() > 291.0  # the walls and the source heated it
+    if name == "mixture":
+        scale = float(np.max(np.abs(one["volume_fraction"])))
+        assert float(np.max(np.abs(many["volume_fraction"] - one["volume_fraction"]))) \
+            <= 1e-10 * scale
+        assert float(np.ptp(one["volume_fraction"][:, 0])) > 0.01  # the phases separate
 
 
 def test_particles_migrate_and_the_count_stays_exact(serial, launched):
