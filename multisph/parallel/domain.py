@@ -334,16 +334,25 @@ class Domain:
 
     def refresh(self, *arrays: np.ndarray) -> None:
         """The ghosts' rows of ``arrays`` (per-particle arrays of the current layout) from
-        their owners, in one message per pair of processes."""
+        their owners: non-blocking point-to-point messages of contiguous buffers between the
+        pieces that share a halo, received straight into the ghosts' rows."""
         if self.size == 1:
             return
         start = _time.perf_counter()
-        outgoing = [[a[rows] for a in arrays] if rows.size else None for rows in self._sends]
-        incoming = self.comm.alltoall(outgoing)
-        for (begin, end), part in zip(self._ghost_rows, incoming, strict=True):
-            if part is not None:
-                for a, values in zip(arrays, part, strict=True):
-                    a[begin:end] = values
+        requests, buffers = [], []
+        for tag, a in enumerate(arrays):
+            for source, (begin, end) in enumerate(self._ghost_rows):
+                if end > begin:
+                    requests.append(self.comm.Irecv(a[begin:end], source=source, tag=tag))
+        for tag, a in enumerate(arrays):
+            for target, rows in enumerate(self._sends):
+                if rows.size:
+                    buffer = np.ascontiguousarray(a[rows])
+                    buffers.append(buffer)  # alive until the sends complete
+                    requests.append(self.comm.Isend(buffer, dest=target, tag=tag))
+        from mpi4py import MPI
+
+        MPI.Request.Waitall(requests)
         self.messages += 1
         self.exchange_time += _time.perf_counter() - start
 
