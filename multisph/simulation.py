@@ -502,6 +502,7 @@ class Simulation:
         figures: dict = {}
         for effect in self.effects:
             figures.update(effect.correct_velocity(self) or {})
+        self.halo_refresh(self.state.velocity)  # under MPI: the corrected ghosts' velocities
         return figures
 
     def predict_velocities(self, dt: float) -> dict:

@@ -116,14 +116,10 @@ UNSUPPORTED = (
     ("solid phases of a mixture", lambda sim: any(
         m.get("solid_phase") for m in sim.scene.settings["materials"]),
      "[[materials]] solid_phase"),
-    ("phase change", lambda sim: sim.phase_change is not None, "[phase_change]"),
     ("the implicit viscosity", lambda sim: sim.viscosity.name == "weiler2018",
      "[viscosity] method"),
     ("conjugate gradients", lambda sim: getattr(sim.solver, "linear_solver", "") == "cg",
      "[pressure] linear_solver / clamp_negative"),
-    ("particle shifting", lambda sim: sim.scene.settings["shifting"]["method"] != "none",
-     "[shifting] method"),
-    ("flow = false", lambda sim: not sim.flow, "[simulation] flow"),
 )
 
 

@@ -385,11 +385,18 @@ class EnthalpyMethod(PhaseChangeModel):
         and reused ones), so the densities of the step see their rest densities and masses."""
         self.initialise(sim)
         if self._switches_logged is None:  # the first preparation (a start or a resume)
-            self._switches_logged = int(np.sum(sim.state.phase_switches, dtype=np.int64))
+            self._switches_logged = self._switches(sim)
+
+    @staticmethod
+    def _switches(sim) -> int:
+        """The phase switches of every particle so far (the owned ones, over every MPI
+        process)."""
+        owned = sim.state.phase_switches[:sim.owned_count]
+        return int(sim.global_sum(int(np.sum(owned, dtype=np.int64))))
 
     def step_figures(self, sim) -> dict:
         """The phase switches since the last step's figures (``log.csv``: phase_switches)."""
-        total = int(np.sum(sim.state.phase_switches, dtype=np.int64))
+        total = self._switches(sim)
         before = total if self._switches_logged is None else self._switches_logged
         self._switches_logged = total
         return {"phase_switches": max(0, total - before)}
@@ -398,7 +405,8 @@ class EnthalpyMethod(PhaseChangeModel):
         """h_i += dt Q_i / M_i, then phase, temperature, rest density and mass
         (:func:`enthalpy_step`)."""
         self._update(sim, power, dt)
-        self.energy_in += float(np.sum(power, dtype=np.float64)) * dt
+        # under MPI: this process's share (its owned particles)
+        self.energy_in += float(np.sum(power[:sim.owned_count], dtype=np.float64)) * dt
 
     def heat_capacity(self, sim) -> np.ndarray:
         """C_i = M_i c_m (J/K): the fixed thermal mass M_i that :meth:`apply_heat` divides by,
@@ -462,8 +470,8 @@ class EnthalpyMethod(PhaseChangeModel):
     def total_energy(self, sim) -> float:
         """sum_i M_i h_i (J; per metre of depth in 2D): changes only by the heat the walls,
         sources and ambient exchange bring (``energy_in``)."""
-        s = sim.state
-        return float(np.sum(s.thermal_mass.astype(np.float64) * s.enthalpy))
+        s, n = sim.state, sim.owned_count  # under MPI: this process's share
+        return float(np.sum(s.thermal_mass[:n].astype(np.float64) * s.enthalpy[:n]))
 
 
 def _known_temperatures(scene: dict) -> list[tuple[str, str, float]]:

@@ -46,7 +46,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
             domain.cuts = np.full(domain.size - 1, np.iinfo(np.uint64).max, dtype=np.uint64)
             sim.state_changed()
     figures = {"pressure_iterations": [], "divergence_iterations": [], "dt": [], "count": [],
-               "imbalance": [], "scalar_substeps": []}
+               "imbalance": [], "scalar_substeps": [], "phase_switches_per_step": []}
     blew_up = False
     for _ in range(steps):
         try:
@@ -58,6 +58,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
         figures["divergence_iterations"].append(info.get("divergence_iterations", 0))
         figures["dt"].append(info["dt"])
         figures["scalar_substeps"].append(info.get("scalar_substeps", 0))
+        figures["phase_switches_per_step"].append(info.get("phase_switches", 0))
         figures["count"].append(sim.particle_count)
         figures["imbalance"].append(domain.imbalance if domain else 0.0)
     state = sim.state if domain is None else domain.gather(sim)

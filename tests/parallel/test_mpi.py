@@ -85,6 +85,22 @@ method = "morris1997"\n[mixture]\nmodel = "ren2014"\nslip = 5e-5
                   'viscosity = 1e-3\n') + """
 [[fluid_blocks]]\nfractions = { water = 0.5, light = 0.5 }\nmin = [0.0, 0.0]\nmax = [0.4, 0.6]
 """,
+    # the heat scene with the particles held still (only the transport steps)
+    "still": None,
+    # a block melting on hot walls (enthalpy, expansion, density contrast, Morris viscosity)
+    "phase": """[time]\nmax_dt = 0.001\n[pressure]\nsolver = "dfsph"\n[viscosity]
+method = "morris1997"\n[multiphase]\nformulation = "density_contrast"
+[heat]\nmethod = "cleary1999"\n[phase_change]\nmethod = "enthalpy"
+""" + BASE.format(materials="""viscosity = 0.05\nconductivity = 2.0e5\nspecific_heat = 1000.0
+temperature = 300.0\nchanges_to = "liquid"\ntransition_temperature = 310.0
+latent_heat = 1000.0\nthermal_expansion = 0.001
+[[materials]]\nname = "liquid"\ndensity = 950.0\nviscosity = 1.0e-3\nconductivity = 2.0e5
+specific_heat = 1000.0\ntemperature = 320.0\nthermal_expansion = 0.001
+""").replace('layers = 2\n', 'layers = 2\nthermal = "temperature"\ntemperature = 400.0\n')
+    + """[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\n""",
+    # DFSPH with Lind's shifting after XSPH (it reads the corrected velocities)
+    "shift": '[pressure]\nsolver = "dfsph"\n[shifting]\nmethod = "lind2012"\n[viscosity]\n'
+             'method = "xsph"\nxsph_factor = 0.01\n' + BASE.format(materials="") + WATER,
     # Akinci's cohesion, curvature and adhesion: three passes between refreshes
     "tension": """[pressure]\nsolver = "wcsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
 [surface_tension]\nmethod = "akinci2013"
@@ -167,8 +183,11 @@ def _assert_same(one: dict, many: dict, rtol: float) -> None:
 
 
 # the process counts of each scene: P = 1..4 for WCSPH, the others on 2 and 3
-RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture"),
-        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture"),
+SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow = false\n", 1)
+
+RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
+            "still"),
+        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift"),
         4: ("wcsph", "contrast")}
 
 
@@ -185,24 +204,31 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (2, "contrast"), (3, "contrast"),
                                                  (4, "contrast"), (3, "tension"),
                                                  (2, "heat"), (3, "heat"), (2, "mixture"),
-                                                 (3, "mixture")])
+                                                 (3, "mixture"), (2, "phase"), (3, "phase"),
+                                                 (3, "shift"), (2, "still")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
-    temperatures and concentrations too) and Ren's mixture (the volume fractions too):
-    positions to 1e-10 relative."""
+    temperatures and concentrations too), heat with `flow = false`, a block melting (the
+    same phase switches every step), Lind's shifting after XSPH and Ren's mixture (the
+    volume fractions too): positions to 1e-10 relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
     if name in ("dfsph", "iisph", "contrast"):
         assert np.all(one["pressure_iterations"] >= 2)  # every solve refreshes the ghosts
-    if name == "heat":
+    if name in ("heat", "phase", "still"):
         np.testing.assert_array_equal(many["scalar_substeps"], one["scalar_substeps"])
         assert one["scalar_substeps"].max() > 1
-        for field in ("temperature", "concentration_dye"):
+        for field in ("temperature", "concentration_dye")[:1 if name == "phase" else 2]:
             scale = float(np.max(np.abs(one[field])))
             assert float(np.max(np.abs(many[field] - one[field]))) <= 1e-10 * scale, field
-        assert one["temperature"].max() > 291.0  # the walls and the source heated it
+        start = 300.0 if name == "phase" else 290.0  # the walls and the source heat it
+        assert one["temperature"].max() > start + (1e-3 if name == "still" else 1.0)
+    if name == "phase":  # the block melts from its walls: the same switches every step
+        np.testing.assert_array_equal(many["phase_switches_per_step"],
+                                      one["phase_switches_per_step"])
+        assert one["phase_switches_per_step"].sum() > 10
     if name == "mixture":
         scale = float(np.max(np.abs(one["volume_fraction"])))
         assert float(np.max(np.abs(many["volume_fraction"] - one["volume_fraction"]))) \
@@ -320,13 +346,13 @@ def test_kill_9_then_resume_on_the_same_and_another_count(scene_dir, tmp_path):
 
 
 def test_unsupported_models_are_refused(tmp_path):
-    """A scene with particle shifting under mpiexec: one error line naming what does not run
-    on several processes and its key, exit status 2."""
-    scene = tmp_path / "shifted.toml"
-    scene.write_text('name = "shifted"\n' + SCENES["wcsph"].replace(
-        '[viscosity]', '[shifting]\nmethod = "lind2012"\n[viscosity]', 1), encoding="utf-8")
+    """A scene with the implicit viscosity under mpiexec: one error line naming what does not
+    run on several processes and its key, exit status 2."""
+    scene = tmp_path / "viscous.toml"
+    scene.write_text('name = "viscous"\n' + SCENES["dfsph"].replace(
+        'method = "xsph"\nxsph_factor = 0.01', 'method = "weiler2018"', 1), encoding="utf-8")
     done = _cli(2, scene, tmp_path / "out")
     assert done.returncode == 2, done.stderr
     errors = [line for line in done.stderr.splitlines() if line.startswith("multisph: error")]
-    assert len(errors) == 1 and "shifting" in errors[0] and "[shifting]" in errors[0], \
-        done.stderr
+    assert len(errors) == 1 and "implicit viscosity" in errors[0], done.stderr
+    assert "[viscosity] method" in errors[0], done.stderr
