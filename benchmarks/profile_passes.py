@@ -186,9 +186,11 @@ def pressure_dfsph_update(sim, velocity, k, dt, pairs):
     from multisph.pressure.passes import dfsph_jacobi_update
 
     f, s = sim.fields, sim.state
-    return dfsph_jacobi_update(velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs,
-                               sim.boundary.velocity, dt, True, True, 20, 1.0, k,
-                               sim.volume_maps.extra_count, s.count)
+    errors = sim.work_array("pressure_errors", (s.count,), np.float64)
+    dfsph_jacobi_update(velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs,
+                        sim.boundary.velocity, dt, True, True, 20, 1.0, k,
+                        sim.volume_maps.extra_count, errors)
+    return sim.exact_sum(errors) / max(s.count, 1)
 
 
 def main() -> None:

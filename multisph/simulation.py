@@ -271,6 +271,15 @@ class Simulation:
         """The sum of ``value`` over every MPI process (``value`` on one process)."""
         return value if self.parallel is None else self.parallel.sum(value)
 
+    def exact_sum(self, values: np.ndarray) -> float:
+        """The correctly rounded sum of ``values`` (this process's terms), over every MPI
+        process: the same bits for any number of processes (multisph.parallel.reduction)."""
+        if self.parallel is None:
+            from multisph.parallel.reduction import exact_sum
+
+            return exact_sum(values)
+        return self.parallel.exact_sum(values)
+
     def global_mean(self, local_mean: float, count: int) -> float:
         """A mean over the first ``count`` particles, over every MPI process."""
         if self.parallel is None:

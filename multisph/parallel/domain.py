@@ -52,6 +52,7 @@ from multisph.parallel.decomposition import (
     morton_keys,
     owners,
 )
+from multisph.parallel.reduction import accumulate, bins_value, new_bins
 from multisph.state import ParticleState
 
 if TYPE_CHECKING:
@@ -118,8 +119,6 @@ UNSUPPORTED = (
      "[[materials]] solid_phase"),
     ("the implicit viscosity", lambda sim: sim.viscosity.name == "weiler2018",
      "[viscosity] method"),
-    ("conjugate gradients", lambda sim: getattr(sim.solver, "linear_solver", "") == "cg",
-     "[pressure] linear_solver / clamp_negative"),
 )
 
 
@@ -182,6 +181,21 @@ class Domain:
         self.messages += 1
         self.exchange_time += _time.perf_counter() - start
         return out
+
+    def exact_sum(self, values: np.ndarray) -> float:
+        """The correctly rounded sum of ``values`` over every process, the same for any
+        split of the terms (:mod:`multisph.parallel.reduction`)."""
+        from mpi4py import MPI
+
+        start = _time.perf_counter()
+        bins = new_bins()
+        bad = accumulate(np.ascontiguousarray(values, dtype=np.float64).ravel(), bins)
+        total = np.empty_like(bins)
+        self.comm.Allreduce(bins, total, op=MPI.SUM)
+        bad = self.comm.allreduce(bad, op=MPI.SUM)
+        self.messages += 2
+        self.exchange_time += _time.perf_counter() - start
+        return bins_value(total, bad)
 
     def mean(self, local_mean: float, count: int) -> float:
         """The mean over all owned particles of a mean ``local_mean`` over ``count``."""

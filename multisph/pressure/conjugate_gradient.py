@@ -54,10 +54,25 @@ def solve_conjugate_gradient(sim: Simulation, dt: float, use_density: bool, tole
     # fluid's alone
     still = np.zeros_like(sim.boundary.velocity)
 
+    # the sums are exact (correctly rounded, independent of the order of their terms), so the
+    # iterations are the same bits on any number of MPI processes (multisph.parallel); under
+    # MPI they run over the owned particles, and the ghosts' rows of what the passes read come
+    # from their owners
+    owned = sim.owned_count
+    total_count = sim.particle_count
+
+    def dot(a, b) -> float:
+        return sim.exact_sum(a[:owned] * b[:owned])
+
+    def mean(a) -> float:
+        return sim.exact_sum(a[:owned]) / max(total_count, 1)
+
     def operator(k):
         velocity_change[:] = 0.0
+        sim.halo_refresh(k)
         add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, -dt,
                                   velocity_change)
+        sim.halo_refresh(velocity_change)
         density_change(velocity_change, f.weight, f.rest, *pairs, still, change)
         return change / dt
 
@@ -68,34 +83,36 @@ def solve_conjugate_gradient(sim: Simulation, dt: float, use_density: bool, tole
     enclosed = sim.boundary.position.shape[0] == 0 and all(sim.periodic[:sim.dim])
 
     def project(a):  # P: onto zero mean where the constant is a null vector, else identity
-        return a - a.mean() if enclosed else a
+        return a - mean(a) if enclosed else a
 
     source = project(source)
     inverse_rest = 1.0 / f.rest.astype(np.float64)
     residual = source / dt**2
-    error = float(np.mean(np.abs(source) * inverse_rest))
+    error = mean(np.abs(source) * inverse_rest)
     k = np.zeros(n)
     z = project(s.dfsph_factor * residual)
     direction = z.copy()
-    rz = float(residual @ z)
+    rz = dot(residual, z)
     iterations = 0
     while ((error > tolerance or iterations < min_iterations)
            and iterations < max_iterations and rz > 0.0):
         m_direction = project(operator(direction.astype(s.density.dtype))
                               .astype(np.float64))  # P M P
-        curvature = float(direction @ m_direction)
+        curvature = dot(direction, m_direction)
         if curvature <= 0.0:
             break
         step = rz / curvature
         k += step * direction
         residual -= step * m_direction
-        error = float(np.mean(np.abs(residual) * dt**2 * inverse_rest))
+        error = mean(np.abs(residual) * dt**2 * inverse_rest)
         z = project(s.dfsph_factor * residual)
-        rz_next = float(residual @ z)
+        rz_next = dot(residual, z)
         direction = z + (rz_next / rz) * direction
         rz = rz_next
         iterations += 1
     k_typed = k.astype(s.density.dtype)
+    sim.halo_refresh(k_typed)
     add_pressure_acceleration(k_typed, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
+    sim.halo_refresh(s.velocity)
     total += k_typed
     return iterations, error

@@ -161,13 +161,15 @@ class DFSPH(PressureSolver):
         # update is applied without a further check, which saves one pass over the pairs per
         # solve against checking after each update.
         iterations = 0
+        errors = sim.work_array("pressure_errors", (s.count,), np.float64)
+        count = max(sim.particle_count, 1)
         while True:
-            error = dfsph_jacobi_update(
+            dfsph_jacobi_update(
                 s.velocity, f.density, f.weight, f.rest, s.dfsph_factor, *pairs,
                 sim.boundary.velocity, dt, use_density, self.clamp_negative, min_neighbors,
-                self.relaxation, k, sim.volume_maps.extra_count, sim.owned_count,
+                self.relaxation, k, sim.volume_maps.extra_count, errors,
             )
-            error = sim.global_mean(error, sim.owned_count)
+            error = sim.exact_sum(errors[:sim.owned_count]) / count
             sim.halo_refresh(k)  # the neighbours' stiffness, then the velocities it changed
             passes.accelerate(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
             sim.bodies.react(sim, k, dt)

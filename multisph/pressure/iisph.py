@@ -32,6 +32,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numba as nb
+import numpy as np
 
 from multisph.density import particle_density_change
 from multisph.kernels import FASTMATH
@@ -45,17 +46,16 @@ if TYPE_CHECKING:
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def iisph_jacobi_update(velocity, density, weight, rest, factor, f_start, f_end, f_index,
                         f_grad, b_volume, b_start, b_end, b_index, b_grad, b_velocity, dt,
-                        clamp_negative, relaxation, p_over_rho2, change, counted):
+                        clamp_negative, relaxation, p_over_rho2, change, errors):
     """One relaxed Jacobi sweep of IISPH (Ihmsen et al. 2014, eq. 13-14) in k = p / rho^2.
 
     The residual rest_i - rho_i^l with rho_i^l = rho_i + dt D rho_i / Dt of the current
     velocities; k_i += omega residual alpha_i / dt^2 (alpha_i = 1 / a_ii up to dt^2), clamped
     at k_i >= 0 when ``clamp_negative``. ``change`` receives the change of k_i, ``p_over_rho2``
-    the new k_i. Returns the mean relative compression (the mean |error| when not clamped) of
-    the first ``counted`` particles (all but an MPI piece's ghosts).
+    the new k_i, ``errors`` every particle's relative compression (|error| when not clamped),
+    whose mean the solve checks as an exact sum.
     """
     n = velocity.shape[0]
-    error = 0.0
     scale = relaxation / (dt * dt)
     for i in nb.prange(n):
         rate = particle_density_change(i, velocity, weight, rest, f_start, f_end, f_index,
@@ -66,13 +66,11 @@ def iisph_jacobi_update(velocity, density, weight, rest, factor, f_start, f_end,
         if clamp_negative:
             if k < 0.0:
                 k = 0.0
-            if compression > 0.0 and i < counted:
-                error += compression / rest[i]
-        elif i < counted:
-            error += abs(compression) / rest[i]
+            errors[i] = max(compression, 0.0) / rest[i]
+        else:
+            errors[i] = abs(compression) / rest[i]
         change[i] = k - p_over_rho2[i]
         p_over_rho2[i] = k
-    return error / max(counted, 1)
 
 
 class IISPH(DFSPH):
@@ -119,12 +117,13 @@ class IISPH(DFSPH):
         wall = sim.wall_pressure  # the wall pressures follow the iterate (adami2012)
         wall.start(sim, k, dt, s.velocity, hydrostatic=True)
         change = sim.scratch("iisph_change", k)
+        errors = sim.work_array("pressure_errors", (s.count,), np.float64)
         iterations = 0
         while True:
             error = iisph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
                                         *pairs, sim.boundary.velocity, dt, self.clamp_negative,
-                                        self.relaxation, k, change, sim.owned_count)
-            error = sim.global_mean(error, sim.owned_count)
+                                        self.relaxation, k, change, errors)
+            error = sim.exact_sum(errors[:sim.owned_count]) / max(sim.particle_count, 1)
             sim.halo_refresh(change, k)  # the neighbours' change, then the velocities
             # the velocities now lag the pressures by this sweep's change: apply it
             accelerate(change, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)

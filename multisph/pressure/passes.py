@@ -76,10 +76,11 @@ def _factor_from_sums(scale_i, weight_i, g0, g1, g2, h0, h1, h2, b0, b1, b2, squ
 def dfsph_jacobi_update(
     velocity, density, weight, rest, factor, f_start, f_end, f_index, f_grad, b_volume,
     b_start, b_end, b_index, b_grad, b_velocity, dt, use_density, clamp_negative, min_neighbors,
-    relaxation, p_over_rho2, b_extra_count, counted,
+    relaxation, p_over_rho2, b_extra_count, errors,
 ):
-    """One DFSPH source evaluation; returns the mean relative error of the first
-    ``counted`` particles (all but the ghosts of an MPI piece, :mod:`multisph.parallel`).
+    """One DFSPH source evaluation: ``errors`` receives every particle's relative error
+    |s_i| / rest_i, whose mean the solve checks (an exact sum, the same on any number of
+    threads and MPI processes: :func:`multisph.simulation.Simulation.exact_sum`).
 
     Constant-density solver (``use_density``): s_i = rho_i + dt D rho_i/Dt - rest_i, the
     density predicted after the step minus the rest density (Bender & Koschier 2017,
@@ -93,7 +94,6 @@ def dfsph_jacobi_update(
     Jacobi iteration (Ihmsen et al. 2014, IISPH, eq. 14).
     """
     n = velocity.shape[0]
-    error = 0.0
     scale = relaxation / (dt * dt)
     for i in nb.prange(n):
         change = particle_density_change(i, velocity, weight, rest, f_start, f_end, f_index,
@@ -111,9 +111,7 @@ def dfsph_jacobi_update(
         if clamp_negative and source < 0.0:
             source = 0.0
         p_over_rho2[i] = source * factor[i] * scale
-        if i < counted:
-            error += abs(source) / rest[i]
-    return error / max(counted, 1)
+        errors[i] = abs(source) / rest[i]
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)

@@ -62,3 +62,27 @@ def test_halo_targets_reach_depth_cells_and_wrap_periodic_axes():
     expected = np.any((dx <= 2) & (dy <= 2), axis=1)
     np.testing.assert_array_equal(need[:, 1], expected)
     assert expected.any() and not expected.all()
+
+
+def test_exact_sum_is_correctly_rounded_and_independent_of_order():
+    """multisph.parallel.reduction: the sum of terms over 60 orders of magnitude equals
+    math.fsum (correctly rounded) for every order and every split into pieces, where NumPy's
+    pairwise sum changes with the order."""
+    import math
+
+    from multisph.parallel.reduction import accumulate, bins_value, exact_sum, new_bins
+
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(20_000) * np.exp(rng.uniform(-70, 70, 20_000))
+    assert exact_sum(x) == math.fsum(x)
+    shuffled = x[rng.permutation(x.size)]
+    assert exact_sum(shuffled) == exact_sum(x)
+    assert float(np.sum(shuffled)) != float(np.sum(x))  # the plain sum does depend on it
+    bins = new_bins()
+    for piece in np.array_split(shuffled, 7):  # pieces' bins add up to the whole's
+        part = new_bins()
+        accumulate(piece, part)
+        bins += part
+    assert bins_value(bins) == math.fsum(x)
+    assert exact_sum(np.array([0.1, 0.2, 0.3])) == math.fsum([0.1, 0.2, 0.3])
+    assert math.isnan(exact_sum(np.array([1.0, np.nan])))

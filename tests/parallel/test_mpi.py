@@ -98,6 +98,13 @@ latent_heat = 1000.0\nthermal_expansion = 0.001
 specific_heat = 1000.0\ntemperature = 320.0\nthermal_expansion = 0.001
 """).replace('layers = 2\n', 'layers = 2\nthermal = "temperature"\ntemperature = 400.0\n')
     + """[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.4, 0.4]\n""",
+    # DFSPH's conjugate gradients on unclamped sources: a step of water levelling in a closed box
+    "cg": """[pressure]\nsolver = "dfsph"\nclamp_negative = false\n[viscosity]\nmethod = "xsph"
+xsph_factor = 0.01
+""" + BASE.format(materials="").replace("max = [1.2, 0.8]", "max = [1.0, 0.4]") + """
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.6, 0.4]
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.6, 0.0]\nmax = [1.0, 0.2]
+""",
     # DFSPH with Lind's shifting after XSPH (it reads the corrected velocities)
     "shift": '[pressure]\nsolver = "dfsph"\n[shifting]\nmethod = "lind2012"\n[viscosity]\n'
              'method = "xsph"\nxsph_factor = 0.01\n' + BASE.format(materials="") + WATER,
@@ -187,7 +194,7 @@ SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow =
 
 RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
             "still"),
-        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift"),
+        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg"),
         4: ("wcsph", "contrast")}
 
 
@@ -205,17 +212,18 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (4, "contrast"), (3, "tension"),
                                                  (2, "heat"), (3, "heat"), (2, "mixture"),
                                                  (3, "mixture"), (2, "phase"), (3, "phase"),
-                                                 (3, "shift"), (2, "still")])
+                                                 (3, "shift"), (2, "still"), (3, "cg")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
     temperatures and concentrations too), heat with `flow = false`, a block melting (the
-    same phase switches every step), Lind's shifting after XSPH and Ren's mixture (the
-    volume fractions too): positions to 1e-10 relative."""
+    same phase switches every step), Lind's shifting after XSPH, DFSPH's conjugate gradients
+    (exact dot products) and Ren's mixture (the volume fractions too): positions to 1e-10
+    relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
-    if name in ("dfsph", "iisph", "contrast"):
+    if name in ("dfsph", "iisph", "contrast", "cg"):
         assert np.all(one["pressure_iterations"] >= 2)  # every solve refreshes the ghosts
     if name in ("heat", "phase", "still"):
         np.testing.assert_array_equal(many["scalar_substeps"], one["scalar_substeps"])

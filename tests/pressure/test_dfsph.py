@@ -63,10 +63,12 @@ def _jacobi_iterations(sim, dt):
     s, f = sim.state, sim.fields
     pairs = sim.pair_arrays()
     k = np.empty(s.count)
+    errors = np.empty(s.count)
     for iteration in range(2000):
-        error = dfsph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
-                                    *pairs, sim.boundary.velocity, dt, False, False, 7, 0.5, k,
-                                    sim.volume_maps.extra_count, s.count)
+        dfsph_jacobi_update(s.velocity, f.density, f.weight, f.rest, s.dfsph_factor,
+                            *pairs, sim.boundary.velocity, dt, False, False, 7, 0.5, k,
+                            sim.volume_maps.extra_count, errors)
+        error = errors.mean()
         if error <= sim.solver.max_divergence_error:
             return iteration
         add_pressure_acceleration(k, f.weight, f.rest, f.scale, *pairs, dt, s.velocity)
