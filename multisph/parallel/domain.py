@@ -29,9 +29,8 @@ one process by a key: the rank of the particle in one process's arrays, renewed 
 process sorts its arrays by cell (``[simulation] sort_interval``) as cell * 2^20 + the rank
 within the cell, and carried along when a particle migrates. Ghosts follow their owner's
 order, so a cell's particles appear in the same order on every process that holds them.
-The solvers' mean errors are sums over processes of sums over owned particles: their rounding
-differs from one process's by about 1e-16 relative, which changes an iteration count only for
-an error within that distance of its tolerance.
+The solvers' mean errors and the conjugate gradients' dot products are exact sums
+(:mod:`multisph.parallel.reduction`), the same bits for any split over processes.
 """
 
 from __future__ import annotations
