@@ -601,16 +601,23 @@ class Simulation:
         for emitter in self.emitters:
             first_id = self._block_count + self.emitted_count
             reusable = emitter.reusable(self.state.position, self.state.material)
-            position, velocity = emitter.due(self.time, reusable.size)
+            if self.parallel is not None:  # the lowest ids over every process are reused
+                ids = self.parallel.gather_ids(self.state.particle_id[reusable])
+            else:
+                ids = np.sort(self.state.particle_id[reusable], kind="stable")
+            position, velocity = emitter.due(self.time, ids.size)
             if position.shape[0] == 0:
                 continue
-            if reusable.size:
-                taken = reusable[np.argsort(self.state.particle_id[reusable], kind="stable")]
-                taken = taken[:position.shape[0]]
-                self._place_again(taken, position[:taken.size], velocity[:taken.size])
+            if ids.size:
+                chosen = ids[:position.shape[0]]
+                mine = reusable[np.isin(self.state.particle_id[reusable], chosen)]
+                slot = np.searchsorted(chosen, self.state.particle_id[mine])
+                order = np.argsort(slot, kind="stable")
+                taken, slot = mine[order], slot[order]
+                self._place_again(taken, position[slot], velocity[slot])
                 self.state.apply_source(taken, emitter.spec, self.scene.settings)
-                emitter.reused += taken.size
-                position, velocity = position[taken.size:], velocity[taken.size:]
+                emitter.reused += chosen.size
+                position, velocity = position[chosen.size:], velocity[chosen.size:]
                 if position.shape[0] == 0:
                     continue
             new = ParticleState.create(position, velocity, emitter.mass, emitter.rest_density,
@@ -618,7 +625,10 @@ class Simulation:
                                        self.state.field_specs, self.scene.settings)
             new.particle_id += first_id
             new.apply_source(np.arange(new.count), emitter.spec, self.scene.settings)
-            self.state.append(new)
+            if self.parallel is not None:  # every process makes the rows, each keeps its own
+                self.parallel.append_new(self, new)
+            else:
+                self.state.append(new)
 
     def _place_again(self, index: np.ndarray, position: np.ndarray,
                      velocity: np.ndarray) -> None:

@@ -62,6 +62,9 @@ REBALANCE = 0.10
 KEY_SHIFT = 20
 """The key of a particle after a sort: cell << KEY_SHIFT | its rank within the cell."""
 _KEY = "__key"
+EMITTED_KEY = np.int64(1) << np.int64(62)
+"""Added to the ids of emitted particles for their keys: above every key of a sort
+(cell << KEY_SHIFT | rank, below 2^60), in the order of their ids until the next sort."""
 
 _LAUNCHER_SIZE = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS")
 
@@ -108,8 +111,9 @@ def world():
 UNSUPPORTED = (
     # (what, test on the simulation, the scene key that selects it)
     ("moving bodies", lambda sim: bool(sim.bodies.moving), "[[boundaries]] motion / dynamic"),
-    ("emitters", lambda sim: bool(sim.emitters), "[[emitters]]"),
     ("volume maps", lambda sim: bool(sim.volume_maps), "[[boundaries]] representation"),
+    ("Adami's wall pressure", lambda sim: sim.scene.settings["boundary_handling"]["pressure"]
+     == "adami2012", "[boundary_handling] pressure"),
     ("elastic solids", lambda sim: sim.elastic is not None, "[[materials]] elastic"),
     ("the divergence-free mixture model", lambda sim: sim.scene.settings["mixture"]["model"]
      == "jiang2020", "[mixture] model"),
@@ -237,6 +241,24 @@ class Domain:
         self.cuts = equal_cuts(unique, np.bincount(inverse, weights=counts).astype(np.int64),
                                self.size)
         self.recuts += 1
+
+    def gather_ids(self, ids: np.ndarray) -> np.ndarray:
+        """The ids of every process, sorted (an emitter's reusable particles)."""
+        return np.sort(np.concatenate(self._allgather(np.asarray(ids, dtype=np.int64))),
+                       kind="stable")
+
+    def append_new(self, sim: Simulation, new: ParticleState) -> None:
+        """Of new particles that every process made alike (an emitter's rows), keep those
+        whose cell this piece owns, after the owned ones (the ghosts are dropped here): their
+        keys follow every key so far in the order of their ids, as one process appends
+        them."""
+        cells = build_cells(new.position, sim.grid)[0]
+        mine = np.flatnonzero(owners(morton_keys(cell_coordinates(cells, sim.grid)),
+                                     self.cuts) == self.rank)
+        new.take(mine)
+        sim.state.append(new)
+        self.key = np.concatenate([self.key, EMITTED_KEY + new.particle_id])
+        self.owned = sim.state.count
 
     def drop_ghosts(self, sim: Simulation) -> None:
         if sim.state.count > self.owned:

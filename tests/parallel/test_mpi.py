@@ -105,6 +105,14 @@ xsph_factor = 0.01
 [[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.6, 0.4]
 [[fluid_blocks]]\nmaterial = "water"\nmin = [0.6, 0.0]\nmax = [1.0, 0.2]
 """,
+    # a jet from an emitter with walls into a pool; "reuse" takes the pool's particles back
+    "emit": """[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
+""" + BASE.format(materials="") + """
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.4, 0.2]
+[[emitters]]\nmaterial = "water"\nposition = [0.1, 0.6]\ndirection = [1.0, 0.0]
+velocity = 1.5\nwidth = 6\nwalls = true\nreuse_box_min = [0.0, 0.0]\nreuse_box_max = [1.2, 0.8]
+""",
+    "reuse": None,
     # DFSPH with Lind's shifting after XSPH (it reads the corrected velocities)
     "shift": '[pressure]\nsolver = "dfsph"\n[shifting]\nmethod = "lind2012"\n[viscosity]\n'
              'method = "xsph"\nxsph_factor = 0.01\n' + BASE.format(materials="") + WATER,
@@ -190,11 +198,14 @@ def _assert_same(one: dict, many: dict, rtol: float) -> None:
 
 
 # the process counts of each scene: P = 1..4 for WCSPH, the others on 2 and 3
+SCENES["reuse"] = SCENES["emit"].replace("reuse_box_min = [0.0, 0.0]",
+                                         "reuse_box_min = [0.0, 0.05]")
 SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow = false\n", 1)
 
 RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
-            "still"),
-        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg"),
+            "still", "reuse"),
+        3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg",
+            "emit"),
         4: ("wcsph", "contrast")}
 
 
@@ -212,14 +223,15 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (4, "contrast"), (3, "tension"),
                                                  (2, "heat"), (3, "heat"), (2, "mixture"),
                                                  (3, "mixture"), (2, "phase"), (3, "phase"),
-                                                 (3, "shift"), (2, "still"), (3, "cg")])
+                                                 (3, "shift"), (2, "still"), (3, "cg"),
+                                                 (3, "emit"), (2, "reuse")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
     temperatures and concentrations too), heat with `flow = false`, a block melting (the
     same phase switches every step), Lind's shifting after XSPH, DFSPH's conjugate gradients
-    (exact dot products) and Ren's mixture (the volume fractions too): positions to 1e-10
-    relative."""
+    (exact dot products), an emitter's rows and its reuse of the lowest ids, and Ren's
+    mixture (the volume fractions too): positions to 1e-10 relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
@@ -237,6 +249,11 @@ def test_models_equal_one_process(serial, launched, processes, name):
         np.testing.assert_array_equal(many["phase_switches_per_step"],
                                       one["phase_switches_per_step"])
         assert one["phase_switches_per_step"].sum() > 10
+    if name == "emit":  # the jet's rows join the pool on every process's side
+        assert many["count"][-1] > many["count"][0] + 60
+        np.testing.assert_array_equal(many["count"], one["count"])
+    if name == "reuse":  # the rows take the pool's lowest ids instead of new particles
+        assert np.all(one["count"] == one["count"][0])  # (the same rows grow "emit")
     if name == "mixture":
         scale = float(np.max(np.abs(one["volume_fraction"])))
         assert float(np.max(np.abs(many["volume_fraction"] - one["volume_fraction"]))) \
