@@ -161,6 +161,7 @@ class Simulation:
         # the exact opposite of the no-slip walls' viscous force on each boundary particle,
         # where a viscosity model computes it for dynamic bodies (morris1997); None otherwise
         self.body_viscous_forces: np.ndarray | None = None
+        self.body_viscous_pairs: np.ndarray | None = None  # the same per pair
         self._b_touched = np.zeros(0, dtype=np.int64)  # samples whose volume moved bodies set
         # the pressure of the boundary particles in the fluid's pressure force
         self.wall_pressure = WALL_PRESSURES[s["boundary_handling"]["pressure"]]()
@@ -279,6 +280,14 @@ class Simulation:
 
             return exact_sum(values)
         return self.parallel.exact_sum(values)
+
+    def exact_sums(self, columns: np.ndarray) -> np.ndarray:
+        """:meth:`exact_sum` of every column of ``columns`` (n, c), in one reduction."""
+        if self.parallel is None:
+            from multisph.parallel.reduction import exact_sum
+
+            return np.array([exact_sum(columns[:, c]) for c in range(columns.shape[1])])
+        return self.parallel.exact_sums(columns)
 
     def global_mean(self, local_mean: float, count: int) -> float:
         """A mean over the first ``count`` particles, over every MPI process."""

@@ -56,6 +56,16 @@ def boundary_forces(sim, stiffness=None) -> np.ndarray:
     ``stiffness`` k_i = p_i / rho_i^2 of the fluid (default: from ``sim.state.pressure``,
     with the hydrostatic reference where the split applies, and the formulation's densities
     of the step), plus the wall pressures of the wall-pressure model where it has them."""
+    bl, b = sim.boundary_neighbors, sim.boundary
+    pair = boundary_pair_forces(sim, stiffness)
+    forces = np.zeros((b.count, sim.state.dim))
+    sum_pairs(bl.start, bl.end, bl.index, pair, forces)
+    return forces
+
+
+def boundary_pair_forces(sim, stiffness=None) -> np.ndarray:
+    """The forces of :func:`boundary_forces` per fluid-boundary pair (the slots of the
+    boundary neighbour list)."""
     s, f, bl, b = sim.state, sim.fields, sim.boundary_neighbors, sim.boundary
     if stiffness is None:
         density = f.density.astype(np.float64)
@@ -71,9 +81,15 @@ def boundary_forces(sim, stiffness=None) -> np.ndarray:
         phase, pressure = wall
         add_pair_wall_pressure_forces(pressure, phase, mass, rest, scale, volume, bl.start,
                                       bl.end, bl.index, gradient, pair)
-    forces = np.zeros((b.count, s.dim))
-    sum_pairs(bl.start, bl.end, bl.index, pair, forces)
-    return forces
+    return pair
+
+
+def pair_slots(b_start: np.ndarray, b_end: np.ndarray) -> np.ndarray:
+    """The occupied slots of a (possibly gapped) neighbour list, in particle order."""
+    counts = b_end - b_start[:-1]
+    total = int(counts.sum())
+    first = np.cumsum(counts) - counts
+    return np.repeat(b_start[:-1], counts) + np.arange(total) - np.repeat(first, counts)
 
 
 @nb.njit(cache=True)

@@ -29,7 +29,7 @@ import numba as nb
 import numpy as np
 
 from multisph.bodies.contacts import coulomb_friction, penalty_forces, signed_distance
-from multisph.bodies.forces import body_gradients, body_impulse, boundary_forces
+from multisph.bodies.forces import body_gradients, boundary_pair_forces, pair_slots
 from multisph.bodies.motion import PrescribedMotion
 from multisph.bodies.rigid import (
     RigidBody,
@@ -377,12 +377,21 @@ class Bodies:
         if not self.strong or not self.dynamic:
             return
         k = np.asarray(stiffness, dtype=np.float64)
-        for body in self.dynamic:
-            impulse, angular = np.zeros(3), np.zeros(3)
-            body_impulse(k, body.near, body.coefficient_gradient, body.coefficient_moment,
-                         float(dt), impulse, angular)
-            body.fluid_impulse += impulse
-            body.fluid_angular_impulse += angular
+        # dt k_i c_i G_i and dt k_i c_i tau_i of every particle near each body, summed exactly
+        # (the same bits in any order, on any number of MPI processes)
+        rows = sum(body.near.size for body in self.dynamic)
+        columns = np.zeros((rows, 6 * len(self.dynamic)))
+        first = 0
+        for e, body in enumerate(self.dynamic):
+            scaled = (dt * k[body.near])[:, None]
+            last = first + body.near.size
+            columns[first:last, 6 * e:6 * e + 3] = scaled * body.coefficient_gradient
+            columns[first:last, 6 * e + 3:6 * e + 6] = scaled * body.coefficient_moment
+            first = last
+        totals = sim.exact_sums(columns)
+        for e, body in enumerate(self.dynamic):
+            body.fluid_impulse += totals[6 * e:6 * e + 3]
+            body.fluid_angular_impulse += totals[6 * e + 3:6 * e + 6]
             self._update_velocity(sim, body)
 
     def predict(self, sim, dt: float) -> None:
@@ -393,16 +402,17 @@ class Bodies:
             return
         contacts = self.contact_forces(sim, dt)
         gravity = _pad3(sim.gravity)
-        viscous = sim.body_viscous_forces
+        viscous = None
+        if sim.body_viscous_pairs is not None and sim.body_viscous_forces is not None:
+            viscous = self.pair_totals(sim, sim.body_viscous_pairs)
         for body in dynamic:
             force = body.rigid.mass * gravity + contacts[body.entry][0]
             # gravity acts at the centre of mass: a torque about a hinge's pivot
             torque = contacts[body.entry][1] + np.cross(body.rigid.rotation @ body.mass_offset,
                                                         body.rigid.mass * gravity)
             if viscous is not None:
-                f = _pad3(viscous[body.fluid])
-                force = force + _ordered_sum(f)
-                torque = torque + _ordered_sum(moment_sum(body.arm, f))
+                force = force + viscous[0][body.entry]
+                torque = torque + viscous[1][body.entry]
             body.contact_force = contacts[body.entry][0]
             body.impulse = dt * force
             body.angular_impulse = dt * torque
@@ -461,14 +471,32 @@ class Bodies:
                     {body.entry: np.zeros(3) for body in self.dynamic})
         stiffness = (sim.solver.boundary_stiffness(sim) if pressure
                      else np.zeros(sim.state.count))
-        per_sample = _pad3(boundary_forces(sim, stiffness))
-        position = _pad3(sim.boundary.position)
-        forces, torques = {}, {}
-        for body in self.dynamic:
-            f = per_sample[body.fluid]
-            arm = position[body.fluid] - body.rigid.position
-            forces[body.entry] = _ordered_sum(f)
-            torques[body.entry] = moment_sum(arm, f)
+        return self.pair_totals(sim, boundary_pair_forces(sim, stiffness))
+
+    def pair_totals(self, sim, pair: np.ndarray) -> tuple[dict, dict]:
+        """{entry: force}, {entry: torque about its centre of mass} on each dynamic body of
+        per-pair forces ``pair`` (the slots of the boundary neighbour list), summed exactly
+        over the pairs: the same bits in any order and on any number of MPI processes
+        (multisph.parallel.reduction), where a sum per sample and then over samples would
+        change with the split of the fluid."""
+        bl = sim.boundary_neighbors
+        slots = pair_slots(bl.start, bl.end)
+        samples = bl.index[slots]
+        owner = self._body_of[samples]
+        keep = owner >= 0
+        slots, samples, owner = slots[keep], samples[keep], owner[keep]
+        f = _pad3(pair[slots].astype(np.float64))
+        position = _pad3(sim.boundary.position[samples].astype(np.float64))
+        columns = np.zeros((f.shape[0], 6 * len(self.dynamic)))
+        for e, body in enumerate(self.dynamic):
+            mine = owner == e
+            columns[mine, 6 * e:6 * e + 3] = f[mine]
+            columns[mine, 6 * e + 3:6 * e + 6] = np.cross(position[mine] - body.rigid.position,
+                                                          f[mine])
+        totals = sim.exact_sums(columns)
+        forces = {body.entry: totals[6 * e:6 * e + 3] for e, body in enumerate(self.dynamic)}
+        torques = {body.entry: totals[6 * e + 3:6 * e + 6]
+                   for e, body in enumerate(self.dynamic)}
         return forces, torques
 
     def contact_forces(self, sim, dt: float) -> dict:

@@ -110,7 +110,6 @@ def world():
 # ---------------------------------------------------------------------------- support
 UNSUPPORTED = (
     # (what, test on the simulation, the scene key that selects it)
-    ("moving bodies", lambda sim: bool(sim.bodies.moving), "[[boundaries]] motion / dynamic"),
     ("volume maps", lambda sim: bool(sim.volume_maps), "[[boundaries]] representation"),
     ("Adami's wall pressure", lambda sim: sim.scene.settings["boundary_handling"]["pressure"]
      == "adami2012", "[boundary_handling] pressure"),
@@ -199,6 +198,23 @@ class Domain:
         self.messages += 2
         self.exchange_time += _time.perf_counter() - start
         return bins_value(total, bad)
+
+    def exact_sums(self, columns: np.ndarray) -> np.ndarray:
+        """:meth:`exact_sum` of every column of ``columns`` (n, c), in one reduction."""
+        from mpi4py import MPI
+
+        start = _time.perf_counter()
+        count = columns.shape[1]
+        bins = np.zeros((count, *new_bins().shape), dtype=np.int64)
+        bad = np.zeros(count, dtype=np.int64)
+        for c in range(count):
+            bad[c] = accumulate(np.ascontiguousarray(columns[:, c], dtype=np.float64), bins[c])
+        total, bad_total = np.empty_like(bins), np.empty_like(bad)
+        self.comm.Allreduce(bins, total, op=MPI.SUM)
+        self.comm.Allreduce(bad, bad_total, op=MPI.SUM)
+        self.messages += 2
+        self.exchange_time += _time.perf_counter() - start
+        return np.array([bins_value(total[c], int(bad_total[c])) for c in range(count)])
 
     def mean(self, local_mean: float, count: int) -> float:
         """The mean over all owned particles of a mean ``local_mean`` over ``count``."""

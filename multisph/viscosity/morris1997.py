@@ -134,6 +134,7 @@ class Morris1997(ViscosityModel):
             forces = np.zeros((b.count, sim.dim))
             sum_pairs(bl.start, bl.end, bl.index, pair, forces)
             sim.body_viscous_forces = forces
+            sim.body_viscous_pairs = pair  # the bodies' totals are exact sums over pairs
 
     def time_step_limit(self, sim: Simulation) -> float:
         """Explicit viscous stability, dt <= 0.125 h^2 / nu (Morris et al. 1997, eq. 11).

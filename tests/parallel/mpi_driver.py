@@ -67,7 +67,10 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
         migrated, recuts = domain.sum(domain.migrated), domain.recuts
     if domain is None or domain.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
+        bodies = [np.concatenate([b["position"], b["orientation"], b["velocity"],
+                                  b["angular_velocity"]]) for b in sim.bodies.state()]
         np.savez(out / f"{path.stem}.npz", position=state.position, velocity=state.velocity,
+                 bodies=np.array(bodies) if bodies else np.zeros((0, 13)),
                  density=state.density, pressure=state.pressure, particle_id=state.particle_id,
                  migrated=migrated, recuts=recuts, blew_up=blew_up, **state.extra,
                  **{k: np.asarray(v) for k, v in figures.items()})

@@ -113,6 +113,20 @@ xsph_factor = 0.01
 velocity = 1.5\nwidth = 6\nwalls = true\nreuse_box_min = [0.0, 0.0]\nreuse_box_max = [1.2, 0.8]
 """,
     "reuse": None,
+    # two dynamic boxes falling into a tank (DFSPH, strong coupling, no-slip walls) and a
+    # kinematic paddle turning; "weak": the boxes under WCSPH (weak coupling)
+    "bodies": """[time]\nmax_dt = 0.001\n[pressure]\nsolver = "dfsph"\n[viscosity]
+method = "morris1997"\nboundary = "no_slip"
+""" + BASE.format(materials="viscosity = 1.0e-3\n") + """
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [1.2, 0.3]
+[[boundaries]]\ntype = "box_obstacle"\nmin = [0.2, 0.32]\nmax = [0.3, 0.42]
+motion = "dynamic"\ndensity = 500.0
+[[boundaries]]\ntype = "box_obstacle"\nmin = [0.7, 0.32]\nmax = [0.8, 0.42]
+motion = "dynamic"\ndensity = 800.0
+[[boundaries]]\ntype = "box_obstacle"\nmin = [0.47, 0.1]\nmax = [0.53, 0.2]
+motion = "kinematic"\nangular_velocity = 3.0
+""",
+    "weak": None,
     # DFSPH with Lind's shifting after XSPH (it reads the corrected velocities)
     "shift": '[pressure]\nsolver = "dfsph"\n[shifting]\nmethod = "lind2012"\n[viscosity]\n'
              'method = "xsph"\nxsph_factor = 0.01\n' + BASE.format(materials="") + WATER,
@@ -200,12 +214,13 @@ def _assert_same(one: dict, many: dict, rtol: float) -> None:
 # the process counts of each scene: P = 1..4 for WCSPH, the others on 2 and 3
 SCENES["reuse"] = SCENES["emit"].replace("reuse_box_min = [0.0, 0.0]",
                                          "reuse_box_min = [0.0, 0.05]")
+SCENES["weak"] = SCENES["bodies"].replace('solver = "dfsph"', 'solver = "wcsph"')
 SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow = false\n", 1)
 
 RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
-            "still", "reuse"),
+            "still", "reuse", "weak"),
         3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg",
-            "emit"),
+            "emit", "bodies"),
         4: ("wcsph", "contrast")}
 
 
@@ -224,14 +239,17 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (2, "heat"), (3, "heat"), (2, "mixture"),
                                                  (3, "mixture"), (2, "phase"), (3, "phase"),
                                                  (3, "shift"), (2, "still"), (3, "cg"),
-                                                 (3, "emit"), (2, "reuse")])
+                                                 (3, "emit"), (2, "reuse"), (3, "bodies"),
+                                                 (2, "weak")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
     temperatures and concentrations too), heat with `flow = false`, a block melting (the
     same phase switches every step), Lind's shifting after XSPH, DFSPH's conjugate gradients
-    (exact dot products), an emitter's rows and its reuse of the lowest ids, and Ren's
-    mixture (the volume fractions too): positions to 1e-10 relative."""
+    (exact dot products), an emitter's rows and its reuse of the lowest ids, dynamic bodies
+    under strong and weak coupling with a kinematic paddle (the bodies' poses and velocities
+    bit for bit), and Ren's mixture (the volume fractions too): positions to 1e-10
+    relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
@@ -254,6 +272,9 @@ def test_models_equal_one_process(serial, launched, processes, name):
         np.testing.assert_array_equal(many["count"], one["count"])
     if name == "reuse":  # the rows take the pool's lowest ids instead of new particles
         assert np.all(one["count"] == one["count"][0])  # (the same rows grow "emit")
+    if name in ("bodies", "weak"):  # the bodies' poses and velocities: the same bits
+        np.testing.assert_array_equal(many["bodies"], one["bodies"])
+        assert np.all(np.abs(one["bodies"][:2, 7:10]).max(axis=1) > 0.1)  # the boxes moved
     if name == "mixture":
         scale = float(np.max(np.abs(one["volume_fraction"])))
         assert float(np.max(np.abs(many["volume_fraction"] - one["volume_fraction"]))) \
