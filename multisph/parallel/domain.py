@@ -110,7 +110,6 @@ def world():
 # ---------------------------------------------------------------------------- support
 UNSUPPORTED = (
     # (what, test on the simulation, the scene key that selects it)
-    ("volume maps", lambda sim: bool(sim.volume_maps), "[[boundaries]] representation"),
     ("Adami's wall pressure", lambda sim: sim.scene.settings["boundary_handling"]["pressure"]
      == "adami2012", "[boundary_handling] pressure"),
     ("elastic solids", lambda sim: sim.elastic is not None, "[[materials]] elastic"),

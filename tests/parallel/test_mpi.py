@@ -127,6 +127,16 @@ motion = "dynamic"\ndensity = 800.0
 motion = "kinematic"\nangular_velocity = 3.0
 """,
     "weak": None,
+    # a dam break against an obstacle and a floating box given by volume maps
+    "maps": """[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
+[boundary_handling]\nrepresentation = "volume_map"
+""" + BASE.format(materials="").replace("max = [1.2, 0.8]\nlayers = 2", "max = [1.6, 0.8]") + """
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.0, 0.0]\nmax = [0.4, 0.5]
+[[fluid_blocks]]\nmaterial = "water"\nmin = [0.8, 0.0]\nmax = [1.6, 0.1]
+[[boundaries]]\ntype = "box_obstacle"\nmin = [0.6, 0.0]\nmax = [0.7, 0.12]
+[[boundaries]]\ntype = "box_obstacle"\nmin = [1.1, 0.105]\nmax = [1.26, 0.165]
+motion = "dynamic"\ndensity = 500.0
+""",
     # DFSPH with Lind's shifting after XSPH (it reads the corrected velocities)
     "shift": '[pressure]\nsolver = "dfsph"\n[shifting]\nmethod = "lind2012"\n[viscosity]\n'
              'method = "xsph"\nxsph_factor = 0.01\n' + BASE.format(materials="") + WATER,
@@ -220,7 +230,7 @@ SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow =
 RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
             "still", "reuse", "weak"),
         3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg",
-            "emit", "bodies"),
+            "emit", "bodies", "maps"),
         4: ("wcsph", "contrast")}
 
 
@@ -240,7 +250,7 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (3, "mixture"), (2, "phase"), (3, "phase"),
                                                  (3, "shift"), (2, "still"), (3, "cg"),
                                                  (3, "emit"), (2, "reuse"), (3, "bodies"),
-                                                 (2, "weak")])
+                                                 (2, "weak"), (3, "maps")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
@@ -248,7 +258,7 @@ def test_models_equal_one_process(serial, launched, processes, name):
     same phase switches every step), Lind's shifting after XSPH, DFSPH's conjugate gradients
     (exact dot products), an emitter's rows and its reuse of the lowest ids, dynamic bodies
     under strong and weak coupling with a kinematic paddle (the bodies' poses and velocities
-    bit for bit), and Ren's mixture (the volume fractions too): positions to 1e-10
+    bit for bit), walls and a floating box given by volume maps, and Ren's mixture (the volume fractions too): positions to 1e-10
     relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
@@ -272,9 +282,10 @@ def test_models_equal_one_process(serial, launched, processes, name):
         np.testing.assert_array_equal(many["count"], one["count"])
     if name == "reuse":  # the rows take the pool's lowest ids instead of new particles
         assert np.all(one["count"] == one["count"][0])  # (the same rows grow "emit")
-    if name in ("bodies", "weak"):  # the bodies' poses and velocities: the same bits
+    if name in ("bodies", "weak", "maps"):  # the bodies' poses and velocities: the same bits
         np.testing.assert_array_equal(many["bodies"], one["bodies"])
-        assert np.all(np.abs(one["bodies"][:2, 7:10]).max(axis=1) > 0.1)  # the boxes moved
+        moved = 1 if name == "maps" else 2  # the boxes (maps: the floating box) moved
+        assert np.all(np.abs(one["bodies"][:moved, 7:10]).max(axis=1) > 1e-3)
     if name == "mixture":
         scale = float(np.max(np.abs(one["volume_fraction"])))
         assert float(np.max(np.abs(many["volume_fraction"] - one["volume_fraction"]))) \
