@@ -118,8 +118,6 @@ UNSUPPORTED = (
     ("solid phases of a mixture", lambda sim: any(
         m.get("solid_phase") for m in sim.scene.settings["materials"]),
      "[[materials]] solid_phase"),
-    ("the implicit viscosity", lambda sim: sim.viscosity.name == "weiler2018",
-     "[viscosity] method"),
 )
 
 

@@ -31,7 +31,9 @@ semi-definite (each pair adds -c_ij (x_ij x_ij^T) blocks with c_ij = c_ji >= 0),
 (M - dt M A) is symmetric positive definite for any density ratio, and conjugate gradients
 solve it, in the variable u = M^(1/2) v (whose residual norm is the kinetic-energy norm of the
 velocity error), with the paper's block-Jacobi preconditioner (the inverse of each particle's
-d x d diagonal block). The solve starts from v* + dt a_prev, the viscous
+d x d diagonal block), written here rather than taken from SciPy so that its dot products are
+exact sums (:mod:`multisph.parallel.reduction`): the iterations are then the same bits on any
+number of threads and MPI processes. The solve starts from v* + dt a_prev, the viscous
 acceleration of the particle's last step (the paper warm-starts with the last solution;
 a field of the particle state, reordered with the particles).
 
@@ -67,7 +69,6 @@ from typing import TYPE_CHECKING
 
 import numba as nb
 import numpy as np
-from scipy.sparse.linalg import LinearOperator, cg
 
 from multisph.fields import ParticleField
 from multisph.geometry import minimum_image, pair_r2, wall_pair
@@ -403,14 +404,23 @@ class Weiler2018(ViscosityModel):
         invert_blocks(accelerate.diagonal, dt, preconditioner)
         root_mass = np.sqrt(sim.fields.weight.astype(np.float64) / sim.fields.scale)[:, None]
 
+        owned = sim.owned_count  # under MPI: the dot products over the owned particles
+
+        def applied(u):  # A M^(-1/2) u, the ghosts' rows of the argument from their owners
+            v = u / root_mass
+            sim.halo_refresh(v)
+            return accelerate(v)
+
         def system(u):  # M^(1/2) (I - dt A) M^(-1/2) u
-            u = u.reshape(n, dim)
-            return (u - dt * root_mass * accelerate(u / root_mass)).ravel()
+            return u - dt * root_mass * applied(u)
 
         def precondition(r):
             z = np.empty((n, dim))
-            apply_blocks(preconditioner, r.reshape(n, dim), z)
-            return z.ravel()
+            apply_blocks(preconditioner, r, z)
+            return z
+
+        def dot(a, b) -> float:
+            return sim.exact_sum((a[:owned] * b[:owned]).ravel())
 
         predicted = s.velocity.astype(np.float64)
         # moving no-slip walls: A v = A0 v - drive, an affine operator; the solve takes the
@@ -418,25 +428,43 @@ class Weiler2018(ViscosityModel):
         drive = self.moving_walls(sim, accelerate)
         right = predicted if drive is None else predicted - dt * drive
         guess = root_mass * (predicted + dt * s.viscous_acceleration[:, :dim])
-        iterations = 0
-
-        def count(_):
-            nonlocal iterations
-            iterations += 1
-
-        size = n * dim
-        solution, info = cg(LinearOperator((size, size), matvec=system, dtype=np.float64),
-                            (root_mass * right).ravel(), x0=guess.ravel(),
-                            rtol=self.tolerance, atol=0.0, maxiter=self.max_iterations,
-                            M=LinearOperator((size, size), matvec=precondition,
-                                             dtype=np.float64),
-                            callback=count)
-        change = accelerate(solution.reshape(n, dim) / root_mass)
+        solution, iterations, converged = conjugate_gradients(
+            system, precondition, dot, root_mass * right, guess, self.tolerance,
+            self.max_iterations)
+        change = applied(solution)
         if drive is not None:
             change = change - drive
         s.viscous_acceleration[:, :dim] = change
         s.velocity[:] = predicted + dt * change
-        return {"viscosity_iterations": iterations, "viscosity_converged": info == 0}
+        return {"viscosity_iterations": iterations, "viscosity_converged": converged}
+
+
+def conjugate_gradients(system, precondition, dot, right, guess, tolerance: float,
+                        max_iterations: int):
+    """Preconditioned conjugate gradients (Hestenes & Stiefel 1952; Saad 2003, "Iterative
+    Methods for Sparse Linear Systems", alg. 9.1) for ``system`` u = ``right`` from ``guess``,
+    until |r| <= ``tolerance`` |right| (SciPy's ``rtol`` test); ``dot`` is the inner product.
+    Returns (u, iterations, converged)."""
+    u = guess.copy()
+    residual = right - system(u)
+    limit = tolerance * np.sqrt(dot(right, right))
+    if np.sqrt(dot(residual, residual)) <= limit:
+        return u, 0, True
+    z = precondition(residual)
+    direction = z.copy()
+    rz = dot(residual, z)
+    for iteration in range(1, max_iterations + 1):
+        image = system(direction)
+        step = rz / dot(direction, image)
+        u += step * direction
+        residual -= step * image
+        if np.sqrt(dot(residual, residual)) <= limit:
+            return u, iteration, True
+        z = precondition(residual)
+        rz_next = dot(residual, z)
+        direction = z + (rz_next / rz) * direction
+        rz = rz_next
+    return u, max_iterations, False
 
 
 class ViscousOperator:

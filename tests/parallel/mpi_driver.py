@@ -46,7 +46,8 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
             domain.cuts = np.full(domain.size - 1, np.iinfo(np.uint64).max, dtype=np.uint64)
             sim.state_changed()
     figures = {"pressure_iterations": [], "divergence_iterations": [], "dt": [], "count": [],
-               "imbalance": [], "scalar_substeps": [], "phase_switches_per_step": []}
+               "imbalance": [], "scalar_substeps": [], "phase_switches_per_step": [],
+               "viscosity_iterations": []}
     blew_up = False
     for _ in range(steps):
         try:
@@ -59,6 +60,7 @@ def run(path: Path, steps: int, out: Path, skew: bool) -> None:
         figures["dt"].append(info["dt"])
         figures["scalar_substeps"].append(info.get("scalar_substeps", 0))
         figures["phase_switches_per_step"].append(info.get("phase_switches", 0))
+        figures["viscosity_iterations"].append(info.get("viscosity_iterations", 0))
         figures["count"].append(sim.particle_count)
         figures["imbalance"].append(domain.imbalance if domain else 0.0)
     state = sim.state if domain is None else domain.gather(sim)

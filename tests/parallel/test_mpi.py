@@ -127,6 +127,9 @@ motion = "dynamic"\ndensity = 800.0
 motion = "kinematic"\nangular_velocity = 3.0
 """,
     "weak": None,
+    # Weiler's implicit viscosity (its conjugate gradients with exact dot products)
+    "visc": '[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "weiler2018"\n'
+            + BASE.format(materials="viscosity = 0.05\n") + WATER,
     # a dam break against an obstacle and a floating box given by volume maps
     "maps": """[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
 [boundary_handling]\nrepresentation = "volume_map"
@@ -230,7 +233,7 @@ SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow =
 RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
             "still", "reuse", "weak"),
         3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg",
-            "emit", "bodies", "maps"),
+            "emit", "bodies", "maps", "visc"),
         4: ("wcsph", "contrast")}
 
 
@@ -250,7 +253,7 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (3, "mixture"), (2, "phase"), (3, "phase"),
                                                  (3, "shift"), (2, "still"), (3, "cg"),
                                                  (3, "emit"), (2, "reuse"), (3, "bodies"),
-                                                 (2, "weak"), (3, "maps")])
+                                                 (2, "weak"), (3, "maps"), (3, "visc")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
@@ -258,7 +261,8 @@ def test_models_equal_one_process(serial, launched, processes, name):
     same phase switches every step), Lind's shifting after XSPH, DFSPH's conjugate gradients
     (exact dot products), an emitter's rows and its reuse of the lowest ids, dynamic bodies
     under strong and weak coupling with a kinematic paddle (the bodies' poses and velocities
-    bit for bit), walls and a floating box given by volume maps, and Ren's mixture (the volume fractions too): positions to 1e-10
+    bit for bit), walls and a floating box given by volume maps, Weiler's implicit viscosity
+    (the same iterations), and Ren's mixture (the volume fractions too): positions to 1e-10
     relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
@@ -282,6 +286,9 @@ def test_models_equal_one_process(serial, launched, processes, name):
         np.testing.assert_array_equal(many["count"], one["count"])
     if name == "reuse":  # the rows take the pool's lowest ids instead of new particles
         assert np.all(one["count"] == one["count"][0])  # (the same rows grow "emit")
+    if name == "visc":  # the viscous solve iterates, the same number of times
+        np.testing.assert_array_equal(many["viscosity_iterations"], one["viscosity_iterations"])
+        assert one["viscosity_iterations"].min() >= 1
     if name in ("bodies", "weak", "maps"):  # the bodies' poses and velocities: the same bits
         np.testing.assert_array_equal(many["bodies"], one["bodies"])
         moved = 1 if name == "maps" else 2  # the boxes (maps: the floating box) moved
@@ -403,13 +410,14 @@ def test_kill_9_then_resume_on_the_same_and_another_count(scene_dir, tmp_path):
 
 
 def test_unsupported_models_are_refused(tmp_path):
-    """A scene with the implicit viscosity under mpiexec: one error line naming what does not
+    """A scene with Adami's wall pressure under mpiexec: one error line naming what does not
     run on several processes and its key, exit status 2."""
-    scene = tmp_path / "viscous.toml"
-    scene.write_text('name = "viscous"\n' + SCENES["dfsph"].replace(
-        'method = "xsph"\nxsph_factor = 0.01', 'method = "weiler2018"', 1), encoding="utf-8")
+    scene = tmp_path / "walls.toml"
+    scene.write_text('name = "walls"\n' + SCENES["dfsph"].replace(
+        '[viscosity]', '[boundary_handling]\npressure = "adami2012"\n[viscosity]', 1),
+        encoding="utf-8")
     done = _cli(2, scene, tmp_path / "out")
     assert done.returncode == 2, done.stderr
     errors = [line for line in done.stderr.splitlines() if line.startswith("multisph: error")]
-    assert len(errors) == 1 and "implicit viscosity" in errors[0], done.stderr
-    assert "[viscosity] method" in errors[0], done.stderr
+    assert len(errors) == 1 and "Adami's wall pressure" in errors[0], done.stderr
+    assert "[boundary_handling] pressure" in errors[0], done.stderr
