@@ -107,18 +107,21 @@ class Jiang2020(Ren2014):
         """
         s = sim.state
         limit = float("inf")
-        if not s.count:
+        if not s.count and sim.parallel is None:
             return limit
         density, _, _, miscible = self.phases(sim)
         spread = 0.0  # the fractions diffuse within groups of miscible phases only
         if miscible.any():
+            # the extent and largest speed of the whole fluid (under MPI, over every process)
+            n = sim.owned_count
             g = float(np.linalg.norm(sim.gravity))
             height = 0.0
             if g > 0.0:
-                depth = s.position.astype(np.float64) @ (sim.gravity.astype(np.float64) / g)
-                height = float(depth.max() - depth.min())
-            v = s.velocity.astype(np.float64)
-            dynamic = 0.5 * float(np.max(np.sum(v * v, axis=1)))
+                depth = s.position[:n].astype(np.float64) @ (sim.gravity.astype(np.float64) / g)
+                height = (sim.global_max(float(depth.max()) if n else -np.inf)
+                          - sim.global_min(float(depth.min()) if n else np.inf))
+            v = s.velocity[:n].astype(np.float64)
+            dynamic = 0.5 * sim.global_max(float(np.max(np.sum(v * v, axis=1))) if n else 0.0)
             spread = self.diffusion + self.slip * float(np.max(density)) * (g * height + dynamic)
         if spread > 0.0:
             limit = 0.125 * sim.smoothing_length**2 / spread

@@ -412,11 +412,14 @@ class SolidPhases:
             change = np.minimum(change, s.volume_fraction[:, solvent])
             s.volume_fraction[:, phase] += change
             s.volume_fraction[:, solvent] -= change
-            moved += float(np.sum(np.maximum(change, 0.0))) * sim.particle_volume
+            moved += float(np.sum(np.maximum(change[:sim.owned_count], 0.0)))
             below = s.solid_particle & (s.volume_fraction[:, phase]
                                         < setup.fluid_below[index])
             s.solid_particle[below] = False
-        self.dissolved_volume = moved
+            # under MPI: the ghosts' fractions from their owners (the next phase reads them)
+            sim.halo_refresh(s.volume_fraction, s.solid_particle)
+        # the volume moved by every process's owned particles
+        self.dissolved_volume = sim.global_sum(moved) * sim.particle_volume
 
     def summary(self, sim: Simulation) -> list[str]:
         """One line per solid phase for ``multisph info``: what it is, its coefficients and

@@ -113,11 +113,6 @@ UNSUPPORTED = (
     ("Adami's wall pressure", lambda sim: sim.scene.settings["boundary_handling"]["pressure"]
      == "adami2012", "[boundary_handling] pressure"),
     ("elastic solids", lambda sim: sim.elastic is not None, "[[materials]] elastic"),
-    ("the divergence-free mixture model", lambda sim: sim.scene.settings["mixture"]["model"]
-     == "jiang2020", "[mixture] model"),
-    ("solid phases of a mixture", lambda sim: any(
-        m.get("solid_phase") for m in sim.scene.settings["materials"]),
-     "[[materials]] solid_phase"),
 )
 
 

@@ -143,6 +143,16 @@ motion = "dynamic"\ndensity = 500.0
     # DFSPH with Lind's shifting after XSPH (it reads the corrected velocities)
     "shift": '[pressure]\nsolver = "dfsph"\n[shifting]\nmethod = "lind2012"\n[viscosity]\n'
              'method = "xsph"\nxsph_factor = 0.01\n' + BASE.format(materials="") + WATER,
+    # the divergence-free mixture: a miscible pair and an immiscible phase (DFSPH)
+    "jiang": """[pressure]\nsolver = "dfsph"\n[viscosity]\nmethod = "morris1997"
+[mixture]\nmodel = "jiang2020"\nslip = 5e-5\ngroups = [["water", "light"], ["oil"]]
+""" + BASE.format(materials="""viscosity = 1e-3
+[[materials]]\nname = "light"\ndensity = 800.0\nviscosity = 1e-3
+[[materials]]\nname = "oil"\ndensity = 900.0\nviscosity = 1e-3
+""") + """
+[[fluid_blocks]]\nfractions = { water = 0.5, light = 0.5 }\nmin = [0.0, 0.0]\nmax = [0.4, 0.6]
+[[fluid_blocks]]\nfractions = { oil = 1.0 }\nmin = [0.8, 0.0]\nmax = [1.2, 0.3]
+""",
     # Akinci's cohesion, curvature and adhesion: three passes between refreshes
     "tension": """[pressure]\nsolver = "wcsph"\n[viscosity]\nmethod = "xsph"\nxsph_factor = 0.01
 [surface_tension]\nmethod = "akinci2013"
@@ -166,11 +176,18 @@ def _environment() -> dict:
     return env
 
 
+# the mixture's solid phases as the examples set them (float32): an elastic, dissolving salt
+# layer under stirred water, and a dam break into a porous bank
+EXAMPLES = ("salt_layer_2d", "porous_dam_2d")
+
+
 @pytest.fixture(scope="module")
 def scene_dir(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("scenes")
     for name, text in SCENES.items():
         (folder / f"{name}.toml").write_text(f'name = "{name}"\n' + text, encoding="utf-8")
+    for name in EXAMPLES:
+        shutil.copy(HERE.parents[1] / "examples" / f"{name}.toml", folder / f"{name}.toml")
     return folder
 
 
@@ -183,7 +200,7 @@ def serial(scene_dir, tmp_path_factory) -> Path:
     finally:
         sys.path.remove(str(HERE))
     out = tmp_path_factory.mktemp("serial")
-    for name in SCENES:
+    for name in (*SCENES, *EXAMPLES):
         mpi_driver.run(scene_dir / f"{name}.toml", STEPS, out, skew=False)
     return out
 
@@ -231,7 +248,7 @@ SCENES["weak"] = SCENES["bodies"].replace('solver = "dfsph"', 'solver = "wcsph"'
 SCENES["still"] = SCENES["heat"].replace("[simulation]\n", "[simulation]\nflow = false\n", 1)
 
 RUNS = {1: ("wcsph",), 2: ("wcsph", "dfsph", "iisph", "contrast", "heat", "mixture", "phase",
-            "still", "reuse", "weak"),
+            "still", "reuse", "weak", "jiang", "salt_layer_2d", "porous_dam_2d"),
         3: ("wcsph", "dfsph", "contrast", "tension", "heat", "mixture", "phase", "shift", "cg",
             "emit", "bodies", "maps", "visc"),
         4: ("wcsph", "contrast")}
@@ -253,7 +270,9 @@ def test_wcsph_dam_break_equals_one_process(serial, launched, processes):
                                                  (3, "mixture"), (2, "phase"), (3, "phase"),
                                                  (3, "shift"), (2, "still"), (3, "cg"),
                                                  (3, "emit"), (2, "reuse"), (3, "bodies"),
-                                                 (2, "weak"), (3, "maps"), (3, "visc")])
+                                                 (2, "weak"), (3, "maps"), (3, "visc"),
+                                                 (2, "jiang"), (2, "salt_layer_2d"),
+                                                 (2, "porous_dam_2d")])
 def test_models_equal_one_process(serial, launched, processes, name):
     """DFSPH and IISPH (the same iteration counts), density contrast with Morris viscosity
     and CSF tension, Akinci's surface tension, heat with a dye (their sub-steps, the
@@ -262,8 +281,9 @@ def test_models_equal_one_process(serial, launched, processes, name):
     (exact dot products), an emitter's rows and its reuse of the lowest ids, dynamic bodies
     under strong and weak coupling with a kinematic paddle (the bodies' poses and velocities
     bit for bit), walls and a floating box given by volume maps, Weiler's implicit viscosity
-    (the same iterations), and Ren's mixture (the volume fractions too): positions to 1e-10
-    relative."""
+    (the same iterations), Ren's and the divergence-free mixture (the volume fractions
+    too) and the mixture's solid phases (an elastic, dissolving layer; a porous bank):
+    positions to 1e-10 relative."""
     one = _load(serial, name)
     many = _load(launched(processes, RUNS[processes]), name)
     _assert_same(one, many, 1e-10)
@@ -293,7 +313,11 @@ def test_models_equal_one_process(serial, launched, processes, name):
         np.testing.assert_array_equal(many["bodies"], one["bodies"])
         moved = 1 if name == "maps" else 2  # the boxes (maps: the floating box) moved
         assert np.all(np.abs(one["bodies"][:moved, 7:10]).max(axis=1) > 1e-3)
-    if name == "mixture":
+    if name in EXAMPLES:  # the solid phases' stress, skeleton and dissolution: the same bits
+        for field in ("volume_fraction", "phase_stress", "solid_particle"):
+            if field in one:
+                np.testing.assert_array_equal(many[field], one[field], err_msg=field)
+    if name in ("mixture", "jiang"):
         scale = float(np.max(np.abs(one["volume_fraction"])))
         assert float(np.max(np.abs(many["volume_fraction"] - one["volume_fraction"]))) \
             <= 1e-10 * scale
