@@ -289,12 +289,6 @@ class Simulation:
             return np.array([exact_sum(columns[:, c]) for c in range(columns.shape[1])])
         return self.parallel.exact_sums(columns)
 
-    def global_mean(self, local_mean: float, count: int) -> float:
-        """A mean over the first ``count`` particles, over every MPI process."""
-        if self.parallel is None:
-            return local_mean
-        return self.parallel.mean(local_mean, count)
-
     def _default_speed_bound(self) -> float:
         """20x the largest speed the scene can plausibly reach by free fall or its start."""
         extent = float(np.max(self.domain_upper - self.domain_lower))

@@ -158,17 +158,3 @@ def body_gradients(position, b_position, b_volume, b_start, b_end, b_index, b_gr
             moment[i, e, 0] += r1 * g2 - r2 * g1
             moment[i, e, 1] += r2 * g0 - r0 * g2
             moment[i, e, 2] += r0 * g1 - r1 * g0
-
-
-@nb.njit(cache=True)
-def body_impulse(stiffness, index, coefficient_gradient, coefficient_moment, dt, impulse,
-                 angular_impulse):
-    """impulse += dt sum_i k_i c_i G_i and angular_impulse += dt sum_i k_i c_i tau_i over the
-    particles ``index`` near one body, c_i = m_i s_i c rest_i folded into the coefficient
-    arrays: the body's share of the boundary pressure force of the stiffness k (Akinci et al.
-    2012, eq. 8); serial, in a fixed order."""
-    for a in range(index.shape[0]):
-        k = stiffness[index[a]] * dt
-        for c in range(3):
-            impulse[c] += k * coefficient_gradient[a, c]
-            angular_impulse[c] += k * coefficient_moment[a, c]

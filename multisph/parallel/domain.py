@@ -208,13 +208,6 @@ class Domain:
         self.exchange_time += _time.perf_counter() - start
         return np.array([bins_value(total[c], int(bad_total[c])) for c in range(count)])
 
-    def mean(self, local_mean: float, count: int) -> float:
-        """The mean over all owned particles of a mean ``local_mean`` over ``count``."""
-        if self.size == 1:
-            return local_mean
-        total, count = self.sum(np.array([local_mean * count, float(count)]))
-        return float(total / max(count, 1.0))
-
     def total_count(self) -> int:
         return int(self.sum(self.owned))
 
