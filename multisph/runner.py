@@ -246,10 +246,10 @@ class _Run:
     def start_fresh(self, sim: Simulation) -> None:
         for warning in self.scene.warnings():
             self.warn(warning)
-        for line in sim.volume_maps.summary():  # on stdout: stderr holds warnings and errors
-            tqdm.write(f"boundary {line}", file=sys.stdout)
-        for line in sim.bodies.summary():
-            tqdm.write(f"body {line}", file=sys.stdout)
+        summary = [f"boundary {line}" for line in sim.volume_maps.summary()]
+        summary += [f"body {line}" for line in sim.bodies.summary()]
+        for line in summary if self.writer else ():  # on stdout: stderr holds warnings
+            tqdm.write(line, file=sys.stdout)
         if self.writer:
             self.clean_previous_outputs()
         sim.prepare()
