@@ -117,7 +117,12 @@ class Jiang2020(Ren2014):
             g = float(np.linalg.norm(sim.gravity))
             height = 0.0
             if g > 0.0:
-                depth = s.position[:n].astype(np.float64) @ (sim.gravity.astype(np.float64) / g)
+                # column by column, not a BLAS product: its rounding depends on the row count,
+                # which differs between MPI pieces and one process
+                unit = sim.gravity.astype(np.float64) / g
+                depth = np.zeros(n)
+                for k in range(sim.dim):
+                    depth += s.position[:n, k].astype(np.float64) * unit[k]
                 height = (sim.global_max(float(depth.max()) if n else -np.inf)
                           - sim.global_min(float(depth.min()) if n else np.inf))
             v = s.velocity[:n].astype(np.float64)
