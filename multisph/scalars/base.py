@@ -319,7 +319,6 @@ def flux_power(sim: Simulation, slots: list[tuple[int, float]], b_slot: np.ndarr
     owned = sim.owned_count  # under MPI the shares are summed over the owned particles
     for e, (_, total) in enumerate(slots):
         weight = contact[:, e].astype(np.float64)
-        norm = weight[:owned].sum() if sim.parallel is None or owned else 0.0
-        norm = sim.global_sum(norm)
+        norm = sim.exact_sum(weight[:owned])  # the same bits on any number of processes
         if norm > 0.0:
             out += (total * weight / norm).astype(out.dtype)

@@ -256,7 +256,7 @@ class Cleary1999Heat(HeatModel):
             inside[owned:] = False
             v = volume[inside].astype(np.float64)
             if "power" in src:
-                total = sim.global_sum(v.sum() if v.size else 0.0)
+                total = sim.exact_sum(v)  # the same bits on any number of processes
                 if total > 0.0:
                     out[inside] += (src["power"] * v / total).astype(out.dtype)
             elif v.size:
