@@ -193,15 +193,17 @@ def scene_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def serial(scene_dir, tmp_path_factory) -> Path:
-    """Every scene stepped in this process, without MPI."""
-    sys.path.insert(0, str(HERE))
-    try:
-        import mpi_driver
-    finally:
-        sys.path.remove(str(HERE))
-    out = tmp_path_factory.mktemp("serial")
-    for name in (*SCENES, *EXAMPLES):
-        mpi_driver.run(scene_dir / f"{name}.toml", STEPS, out, skew=False)
+    """Every scene stepped on one process without MPI, in a process of its own after a first
+    run that compiled and cached every kernel: so the reference runs the cached code that the
+    MPI processes load. (A kernel compiled in the process that runs it can differ from its
+    cached copy in the last bit: measured for the divergence-free mixture, whose time step at
+    step 66 came out one unit in the last place apart; docs/limitations.md.)"""
+    names = [str(scene_dir / f"{name}.toml") for name in (*SCENES, *EXAMPLES)]
+    warm, out = tmp_path_factory.mktemp("warm"), tmp_path_factory.mktemp("serial")
+    for folder in (warm, out):
+        done = subprocess.run([sys.executable, str(DRIVER), str(folder), str(STEPS), *names],
+                              capture_output=True, text=True, timeout=900, env=_environment())
+        assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     return out
 
 
