@@ -139,7 +139,6 @@ class Domain:
         self.imbalance = 0.0  # the largest piece over the mean, minus 1, in the last step
         self.ghosts = 0
         self.exchange_time = 0.0  # wall seconds in messages and their packing
-        self.messages = 0  # exchanges (migrations, halos, refreshes, reductions)
         self.migrated = 0  # particles this process handed to another
         self._halo_cache = None  # (cut, cells, their halo_targets rows)
 
@@ -172,7 +171,6 @@ class Domain:
     def _reduce(self, value, op):
         start = _time.perf_counter()
         out = self.comm.allreduce(value, op=op)
-        self.messages += 1
         self.exchange_time += _time.perf_counter() - start
         return out
 
@@ -187,7 +185,6 @@ class Domain:
         total = np.empty_like(bins)
         self.comm.Allreduce(bins, total, op=MPI.SUM)
         bad = self.comm.allreduce(bad, op=MPI.SUM)
-        self.messages += 2
         self.exchange_time += _time.perf_counter() - start
         return bins_value(total, bad)
 
@@ -204,7 +201,6 @@ class Domain:
         total, bad_total = np.empty_like(bins), np.empty_like(bad)
         self.comm.Allreduce(bins, total, op=MPI.SUM)
         self.comm.Allreduce(bad, bad_total, op=MPI.SUM)
-        self.messages += 2
         self.exchange_time += _time.perf_counter() - start
         return np.array([bins_value(total[c], int(bad_total[c])) for c in range(count)])
 
@@ -223,9 +219,7 @@ class Domain:
         s = sim.state
         self.key = np.arange(s.count, dtype=np.int64)
         _, mk = self._cells(sim, s.count)
-        unique, counts = np.unique(mk, return_counts=True)
-        self.cuts = equal_cuts(unique, counts, self.size)
-        self.recuts += 1
+        self._cut(*np.unique(mk, return_counts=True))
         mine = np.flatnonzero(owners(mk, self.cuts) == self.rank)
         s.take(mine)
         self.key = self.key[mine]
@@ -239,8 +233,11 @@ class Domain:
         keys = np.concatenate([k for k, _ in every])
         counts = np.concatenate([c for _, c in every])
         unique, inverse = np.unique(keys, return_inverse=True)
-        self.cuts = equal_cuts(unique, np.bincount(inverse, weights=counts).astype(np.int64),
-                               self.size)
+        self._cut(unique, np.bincount(inverse, weights=counts).astype(np.int64))
+
+    def _cut(self, cells: np.ndarray, counts: np.ndarray) -> None:
+        """Equal-count cuts of the Morton keys ``cells`` holding ``counts`` particles."""
+        self.cuts = equal_cuts(cells, counts, self.size)
         self.recuts += 1
 
     def gather_ids(self, ids: np.ndarray) -> np.ndarray:
@@ -273,28 +270,33 @@ class Domain:
         went), True (unchanged) or the permutation of the sort."""
         self.drop_ghosts(sim)
         if self.size == 1:  # one piece: no migration, no ghosts
-            return self._sort(sim) if sort else True
+            return self._sort(sim, self._cells(sim, self.owned)[0])[0] if sort else True
         _, mk = self._cells(sim, self.owned)
         piece = owners(mk, self.cuts)
-        sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
-        self.imbalance = float(sizes.max() / max(sizes.mean(), 1e-300) - 1.0)
+        self.imbalance = self._imbalance(piece)
         if self.imbalance > REBALANCE:
             self._recut(mk)
             piece = owners(mk, self.cuts)
-            sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
-            self.imbalance = float(sizes.max() / max(sizes.mean(), 1e-300) - 1.0)
+            self.imbalance = self._imbalance(piece)
         moved = self._migrate(sim, piece)
         kept = None if moved else True
+        cells, _ = self._cells(sim, self.owned)  # of the piece after the migration
         if sort:
-            order = self._sort(sim)
+            order, cells = self._sort(sim, cells)
             kept = None if moved else order
-        self._build_ghosts(sim)
+        self._build_ghosts(sim, cells)
         return kept
 
-    def _sort(self, sim: Simulation) -> np.ndarray:
-        """The owned rows by cell, in one process's order within a cell, and their new keys
-        (cell << KEY_SHIFT | rank within the cell); returns the permutation."""
-        cells, _ = self._cells(sim, self.owned)
+    def _imbalance(self, piece: np.ndarray) -> float:
+        """The largest piece's particles over the mean, minus 1, for the pieces ``piece``
+        of this process's particles (over every process)."""
+        sizes = np.asarray(self.sum(np.bincount(piece, minlength=self.size)))
+        return float(sizes.max() / max(sizes.mean(), 1e-300) - 1.0)
+
+    def _sort(self, sim: Simulation, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The owned rows (in ``cells``) by cell, in one process's order within a cell, and
+        their new keys (cell << KEY_SHIFT | rank within the cell); returns the permutation
+        and the sorted cells."""
         order = np.lexsort((self.key, cells))
         sim.state.take(order)
         cells = cells[order]
@@ -303,7 +305,7 @@ class Domain:
         if within.size and within.max() >= (1 << KEY_SHIFT):
             raise RuntimeError("more than 2^20 particles in one grid cell")
         self.key = (cells << KEY_SHIFT) | within
-        return order
+        return order, cells
 
     def _migrate(self, sim: Simulation, piece: np.ndarray) -> bool:
         """Hand the rows of other pieces to their owners; whether any row came or went."""
@@ -325,9 +327,10 @@ class Domain:
         self.owned = s.count
         return bool(arrived) or stay.size != piece.size
 
-    def _build_ghosts(self, sim: Simulation) -> None:
+    def _build_ghosts(self, sim: Simulation, cells: np.ndarray) -> None:
+        """Ghost copies of the owned particles (in grid ``cells``) that other pieces' halos
+        hold, and this piece's ghosts from theirs, after the owned rows."""
         s = sim.state
-        cells, _ = self._cells(sim, self.owned)
         unique, inverse = np.unique(cells, return_inverse=True)
         need = self._halo_rows(unique, sim.grid)[inverse]
         self._sends = [np.flatnonzero(need[:, p]) for p in range(self.size)]
@@ -385,7 +388,6 @@ class Domain:
         from mpi4py import MPI
 
         MPI.Request.Waitall(requests)
-        self.messages += 1
         self.exchange_time += _time.perf_counter() - start
 
     def refresh_fields(self, sim: Simulation) -> None:
@@ -438,17 +440,11 @@ class Domain:
     def _alltoall(self, outgoing: list):
         start = _time.perf_counter()
         incoming = self.comm.alltoall(outgoing)
-        self.messages += 1
         self.exchange_time += _time.perf_counter() - start
         return incoming
 
     def _allgather(self, value):
         start = _time.perf_counter()
         out = self.comm.allgather(value)
-        self.messages += 1
         self.exchange_time += _time.perf_counter() - start
         return out
-
-    def summary(self) -> str:
-        return (f"{self.size} processes, Morton cuts of whole cells, halo {self.depth} cells; "
-                f"this piece {self.owned} particles and {self.ghosts} ghosts")
